@@ -7,7 +7,7 @@ inputs, launches runs and analyses results.
 from __future__ import annotations
 
 from . import _core, allan, imu, thermal
-from .errors import ConfigError, DivergedError, InputError, InsloopError
+from .errors import ConfigError, InputError, InsloopError
 from .flight import (
     dryden_params,
     dryden_series,
@@ -28,7 +28,6 @@ __version__ = _core.__version__
 
 __all__ = [
     "ConfigError",
-    "DivergedError",
     "InputError",
     "InsloopError",
     "Result",

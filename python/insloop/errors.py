@@ -1,9 +1,12 @@
 """The insloop exception tree.
 
 ``InsloopError`` is the base; ``ConfigError`` (bad scenario or option) and
-``InputError`` (malformed data file or array) are also ``ValueError``;
-``DivergedError`` (the numerical solution left its domain) is also ``RuntimeError``.
+``InputError`` (malformed data file or array) are also ``ValueError``.
 The Rust core raises these classes directly.
+
+A run or replay whose solution leaves its domain is not an exception: it is a
+result whose status says ``"diverged"`` with the time and reason (the record
+up to that point is kept), like a ground impact.
 """
 
 from __future__ import annotations
@@ -19,7 +22,3 @@ class ConfigError(InsloopError, ValueError):
 
 class InputError(InsloopError, ValueError):
     """An input file or array is malformed; the message names the row/column."""
-
-
-class DivergedError(InsloopError, RuntimeError):
-    """The simulation diverged (NaN or runaway)."""

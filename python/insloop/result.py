@@ -19,10 +19,13 @@ from .names import VARIABLES
 def make_dataset(
     t_s: np.ndarray, variables: dict[str, np.ndarray], attrs: dict[str, Any]
 ) -> xr.Dataset:
-    """Build a result dataset; each variable gets its unit and description."""
+    """Build a result dataset; each variable gets its unit and description
+    from the core's channel registry (an unregistered name is a bug: it raises)."""
     data_vars = {}
     for name, values in variables.items():
-        units, desc = VARIABLES.get(name, ("", ""))
+        if name not in VARIABLES:
+            raise KeyError(f"result variable {name!r} is not in the channel registry")
+        units, desc = VARIABLES[name]
         data_vars[name] = (
             "t_s",
             np.asarray(values, dtype=np.float64),

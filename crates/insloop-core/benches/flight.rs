@@ -28,7 +28,7 @@ fn bench(c: &mut Criterion) {
         ("calm", Severity::None),
         ("moderate_dryden", Severity::Moderate),
     ] {
-        let base = Flight::new(&cfg(sev)).unwrap();
+        let base = Flight::new(&cfg(sev), 0, 0).unwrap();
         g.bench_function(name, |b| {
             b.iter_batched_ref(
                 || base.clone(),
@@ -42,7 +42,7 @@ fn bench(c: &mut Criterion) {
         });
     }
     // Plus the full truth sample every step (what the IMU stage consumes).
-    let base = Flight::new(&cfg(Severity::Moderate)).unwrap();
+    let base = Flight::new(&cfg(Severity::Moderate), 0, 0).unwrap();
     g.bench_function("moderate_dryden_with_truth_sample", |b| {
         b.iter_batched_ref(
             || base.clone(),

@@ -12,8 +12,8 @@ pub enum Error {
     #[error("{message}")]
     Input { message: String },
     /// The numerical solution left its domain (NaN, runaway).
-    #[error("diverged at t = {t_s} s: {message}")]
-    Diverged { t_s: f64, message: String },
+    #[error("{0}")]
+    Diverged(crate::nav::Divergence),
 }
 
 impl Error {

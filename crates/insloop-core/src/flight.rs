@@ -5,13 +5,13 @@
 //!
 //! Order within a step k → k+1 (all inputs held over the step):
 //! guidance(nav_k) → autopilot(nav_k) → actuators → environment(t_k) → RK4 body
-//! → termination check. Signals: attitude, velocity, position and body rates come
-//! from the [`NavInput`] (truth or SINS); airspeed from the pitot model (truth
-//! airspeed + bias + noise); the environment and the dynamics use the truth.
+//! → termination check. Signals: attitude, velocity, position, body rates and
+//! airspeed come from the [`NavInput`] (the truth, or the navigator with the
+//! pitot's airspeed); the environment and the dynamics use the truth. The
+//! flight owns no sensor: the loop's `sensors` read the truth after each step.
 
 use crate::aircraft::{
-    trim, Actuators, AirDataConfig, Aircraft, Airframe, Controls, Pitot, StepInput, Trim,
-    TrimCondition, TruthSample,
+    trim, Actuators, Aircraft, Airframe, Controls, StepInput, Trim, TrimCondition, TruthSample,
 };
 use crate::attitude::V3;
 use crate::control::{
@@ -22,7 +22,8 @@ use crate::environment::{
     AtmosphereConfig, EnvSample, Environment, EnvironmentConfig, TurbulenceConfig, WindConfig,
 };
 use crate::error::{Error, Result};
-use crate::ins::NavState;
+use crate::nav::{Divergence, NavState};
+use crate::sensors::AirDataConfig;
 use serde::{Deserialize, Serialize};
 
 /// Initial condition: the aircraft starts trimmed here (scenario key `initial`).
@@ -74,8 +75,6 @@ pub struct FlightConfig {
     /// Guidance and autopilot run every `control_divisor` dynamics steps;
     /// actuator commands are held in between.
     pub control_divisor: u32,
-    pub seed: u64,
-    pub run: u64,
 }
 
 impl Default for FlightConfig {
@@ -95,8 +94,6 @@ impl Default for FlightConfig {
             air_data: AirDataConfig::default(),
             imu_lever_arm_m: [0.0; 3],
             control_divisor: 1,
-            seed: 0,
-            run: 0,
         }
     }
 }
@@ -184,10 +181,8 @@ pub enum FlightStatus {
     LossOfControl {
         t_s: f64,
     },
-    /// The state left its domain (non-finite).
-    Diverged {
-        t_s: f64,
-    },
+    /// The state left its domain (non-finite, or rates/speeds beyond any aircraft).
+    Diverged(Divergence),
 }
 
 impl FlightStatus {
@@ -200,7 +195,7 @@ impl FlightStatus {
             Self::GroundImpact { .. } => "ground_impact",
             Self::Stall { .. } => "stall",
             Self::LossOfControl { .. } => "loss_of_control",
-            Self::Diverged { .. } => "diverged",
+            Self::Diverged(_) => "diverged",
         }
     }
     pub fn t_s(&self) -> Option<f64> {
@@ -209,7 +204,7 @@ impl FlightStatus {
             Self::GroundImpact { t_s }
             | Self::Stall { t_s }
             | Self::LossOfControl { t_s }
-            | Self::Diverged { t_s } => Some(t_s),
+            | Self::Diverged(Divergence { t_s, .. }) => Some(t_s),
         }
     }
 }
@@ -222,7 +217,6 @@ pub struct Flight {
     pub actuators: Actuators,
     pub autopilot: Autopilot,
     pub guidance: Guidance,
-    pub pitot: Pitot,
     pub trim: Trim,
     pub earth: Earth,
     pub dt_s: f64,
@@ -232,7 +226,6 @@ pub struct Flight {
     pub last_command: AutopilotCommand,
     control_divisor: u64,
     last_u_cmd: Controls,
-    airspeed_meas: f64,
     stall_s: f64,
     va_min: f64,
     sin_cos_alpha_stall: (f64, f64),
@@ -240,7 +233,9 @@ pub struct Flight {
 }
 
 impl Flight {
-    pub fn new(cfg: &FlightConfig) -> Result<Self> {
+    /// The flight of run `run` of a scenario with seed `seed` (random streams
+    /// keyed by (seed, run, name)).
+    pub fn new(cfg: &FlightConfig, seed: u64, run: u64) -> Result<Self> {
         cfg.validate()?;
         let airframe = Airframe::by_name_or_path(&cfg.airframe)?;
         let earth = Earth::from_kind(cfg.earth);
@@ -254,8 +249,8 @@ impl Flight {
             cfg.dt_s,
             i.alt_m,
             i.airspeed_m_s,
-            cfg.seed,
-            cfg.run,
+            seed,
+            run,
         )?;
         let rho = env.isa.density(i.alt_m);
         let lever = V3::from(cfg.imu_lever_arm_m);
@@ -316,7 +311,6 @@ impl Flight {
             actuators,
             autopilot,
             guidance,
-            pitot: Pitot::new(&cfg.air_data, cfg.seed, cfg.run),
             trim: tr,
             earth,
             dt_s: cfg.dt_s,
@@ -331,7 +325,6 @@ impl Flight {
             last_command: hold,
             control_divisor: u64::from(divisor),
             last_u_cmd: tr.controls,
-            airspeed_meas: i.airspeed_m_s,
             stall_s: 0.0,
             va_min: 0.5 * i.airspeed_m_s,
             sin_cos_alpha_stall: airframe.longitudinal.stall_alpha0_rad.sin_cos(),
@@ -343,10 +336,10 @@ impl Flight {
         self.aircraft.t_s
     }
 
-    /// Navigation input built from the truth (truth navigation) with the pitot
-    /// airspeed of the last step.
+    /// Navigation input built from the truth (truth navigation) with the
+    /// airspeed `airspeed_m_s` (the true one, or a sensor's).
     #[inline]
-    pub fn truth_nav(&self) -> NavInput {
+    pub fn truth_nav(&self, airspeed_m_s: f64) -> NavInput {
         let s = &self.aircraft.state;
         NavInput {
             nav: NavState {
@@ -357,20 +350,22 @@ impl Flight {
                 c_nb: s.c_nb(),
             },
             omega_b: s.omega_ib_b,
-            airspeed_m_s: self.airspeed_meas,
+            airspeed_m_s,
         }
     }
 
-    /// The pitot airspeed measured at the current time (the value a SINS-fed
-    /// loop combines with its own attitude/velocity/position).
-    pub fn airspeed_measured_m_s(&self) -> f64 {
-        self.airspeed_meas
+    /// The true airspeed now, |v_n − w_n| with the wind of the last step
+    /// (what an ideal air-data sensor reads).
+    #[inline]
+    pub fn true_airspeed_m_s(&self) -> f64 {
+        (self.aircraft.state.v_n - self.last_env.wind_n).norm()
     }
 
-    /// One step with truth navigation.
+    /// One step with truth navigation (true airspeed): the flight-only
+    /// simulator of the tests and the benchmark.
     #[inline]
     pub fn step(&mut self) -> FlightStatus {
-        let nav = self.truth_nav();
+        let nav = self.truth_nav(self.true_airspeed_m_s());
         self.step_with_nav(&nav)
     }
 
@@ -404,8 +399,6 @@ impl Flight {
         self.aircraft.step(&input, self.dt_s);
         self.step_index += 1;
         self.check();
-        let va_new = (self.aircraft.state.v_n - env.wind_n).norm();
-        self.airspeed_meas = self.pitot.step(va_new);
         self.status
     }
 
@@ -418,7 +411,10 @@ impl Flight {
             && s.q_nb.iter().all(|v| v.is_finite())
             && s.omega_ib_b.iter().all(|v| v.is_finite());
         if !finite || s.omega_ib_b.amax() > 50.0 || s.v_n.amax() > 1000.0 {
-            self.status = FlightStatus::Diverged { t_s: t };
+            self.status = FlightStatus::Diverged(Divergence {
+                t_s: t,
+                reason: "flight dynamics left their domain",
+            });
             return;
         }
         if s.alt_m <= self.env.ground_alt_m {

@@ -1,7 +1,8 @@
 //! insloop-core: the engine of insloop, pure Rust.
 //!
 //! Data flows one way each step (DESIGN.md §4): truth dynamics → ideal IMU →
-//! sensor errors (+ temperature) → compensation → SINS → autopilot → actuators.
+//! sensor errors (+ temperature) → navigator (compensation → SINS → aiding
+//! with the sensors' measurements) → autopilot → actuators.
 //! Each stage is a plain struct with a `step` method.
 
 // Numerical code indexes parallel arrays (state vectors, samples) by one index;
@@ -18,8 +19,12 @@ pub mod flight;
 pub mod imu;
 pub mod ins;
 pub mod montecarlo;
+pub mod nav;
+pub mod navigator;
+pub mod replay;
 pub mod rng;
 pub mod scenario;
+pub mod sensors;
 pub mod sim;
 pub mod thermal;
 pub mod trajectory;

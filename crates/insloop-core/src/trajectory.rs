@@ -18,7 +18,7 @@
 use crate::attitude::{c_nb_from_euler, omega_nb_b_from_euler_rates, Euler, M3, V3};
 use crate::earth::Earth;
 use crate::error::{Error, Result};
-use crate::ins::NavState;
+use crate::nav::NavState;
 use serde::Deserialize;
 
 /// Kinematic state at one instant: enough to know what an ideal IMU reads.

@@ -14,7 +14,7 @@ fn crosswind_leg_is_tracked_with_a_crab() {
     cfg.wind.speed_m_s = 8.0;
     cfg.wind.from_deg = 270.0;
     cfg.mission.waypoints = vec![Waypoint::ne(6000.0, 0.0, 300.0, 25.0)];
-    let mut f = Flight::new(&cfg).unwrap();
+    let mut f = Flight::new(&cfg, 0, 0).unwrap();
     let (mut ss, mut n) = (0.0, 0);
     for k in 0..16_000 {
         assert!(f.step().is_ok());
@@ -47,7 +47,7 @@ fn discrete_gust_enters_the_wind_with_its_shape() {
         w_m_s: 4.0,
         ..Default::default()
     }];
-    let mut f = Flight::new(&cfg).unwrap();
+    let mut f = Flight::new(&cfg, 0, 0).unwrap();
     let mut x = 0.0;
     let mut checked = false;
     while f.t_s() < 30.0 {
@@ -76,9 +76,9 @@ fn discrete_gust_enters_the_wind_with_its_shape() {
 fn autopilot_flies_the_navigation_solution_not_the_truth() {
     // The closed-loop seam: a navigation solution reading 10 m too high makes the
     // aircraft settle 10 m below the commanded 300 m ("control by SINS data").
-    let mut f = Flight::new(&FlightConfig::default()).unwrap();
+    let mut f = Flight::new(&FlightConfig::default(), 0, 0).unwrap();
     for _ in 0..12_000 {
-        let mut nav = f.truth_nav();
+        let mut nav = f.truth_nav(f.true_airspeed_m_s());
         nav.nav.alt_m += 10.0;
         assert!(f.step_with_nav(&nav).is_ok());
     }
@@ -90,17 +90,15 @@ fn autopilot_flies_the_navigation_solution_not_the_truth() {
 fn same_seed_same_flight_other_seed_other_turbulence() {
     let mut cfg = FlightConfig::default();
     cfg.turbulence.severity = insloop_core::environment::Severity::Moderate;
-    cfg.seed = 42;
-    let run = |c: &FlightConfig| {
-        let mut f = Flight::new(c).unwrap();
+    let run = |c: &FlightConfig, seed: u64, run: u64| {
+        let mut f = Flight::new(c, seed, run).unwrap();
         for _ in 0..2000 {
             f.step();
         }
         f.aircraft.state
     };
-    let a = run(&cfg);
-    assert_eq!(a, run(&cfg));
-    let mut other = cfg.clone();
-    other.run = 1;
-    assert_ne!(a, run(&other));
+    let a = run(&cfg, 42, 0);
+    assert_eq!(a, run(&cfg, 42, 0));
+    assert_ne!(a, run(&cfg, 42, 1));
+    assert_ne!(a, run(&cfg, 43, 0));
 }

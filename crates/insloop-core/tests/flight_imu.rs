@@ -23,7 +23,7 @@ fn vee(m: &M3) -> V3 {
 
 /// Truth samples of a run: every step.
 fn record(cfg: &FlightConfig, steps: usize) -> Vec<TruthSample> {
-    let mut f = Flight::new(cfg).unwrap();
+    let mut f = Flight::new(cfg, 0, 0).unwrap();
     let mut out = vec![f.truth()];
     for _ in 0..steps {
         assert!(f.step().is_ok());

@@ -6,7 +6,7 @@ use insloop_core::flight::{Flight, FlightConfig};
 #[test]
 fn ten_minutes_level_calm_truth_nav() {
     let cfg = FlightConfig::default(); // Aerosonde, 25 m/s, 300 m, 100 Hz, no wind
-    let mut f = Flight::new(&cfg).unwrap();
+    let mut f = Flight::new(&cfg, 0, 0).unwrap();
     let (h0, v0) = (cfg.initial.alt_m, cfg.initial.airspeed_m_s);
     let (mut dh, mut dv) = (0f64, 0f64);
     for _ in 0..60_000 {
@@ -33,11 +33,15 @@ fn rk4_substeps_converge_in_a_turning_flight() {
         insloop_core::control::Waypoint::ne(500.0, 0.0, 300.0, 25.0),
         insloop_core::control::Waypoint::ne(500.0, 2000.0, 300.0, 25.0),
     ];
-    let mut a = Flight::new(&cfg).unwrap();
-    let mut b = Flight::new(&FlightConfig {
-        substeps: 4,
-        ..cfg.clone()
-    })
+    let mut a = Flight::new(&cfg, 0, 0).unwrap();
+    let mut b = Flight::new(
+        &FlightConfig {
+            substeps: 4,
+            ..cfg.clone()
+        },
+        0,
+        0,
+    )
     .unwrap();
     for _ in 0..6000 {
         assert!(a.step().is_ok());

@@ -21,11 +21,10 @@ struct Stats {
     orbit_reached: bool,
 }
 
-fn mission_cfg(sev: Severity, seed: u64) -> FlightConfig {
+fn mission_cfg(sev: Severity) -> FlightConfig {
     let mut cfg = FlightConfig::default();
     cfg.turbulence.severity = sev;
     cfg.turbulence.angular = true;
-    cfg.seed = seed;
     cfg.mission.waypoints = vec![
         Waypoint::ne(2000.0, 0.0, 300.0, 25.0),
         Waypoint::ne(2000.0, 2000.0, 300.0, 25.0),
@@ -35,8 +34,8 @@ fn mission_cfg(sev: Severity, seed: u64) -> FlightConfig {
     cfg
 }
 
-fn fly(cfg: &FlightConfig, seconds: f64) -> Stats {
-    let mut f = Flight::new(cfg).unwrap();
+fn fly(cfg: &FlightConfig, seed: u64, seconds: f64) -> Stats {
+    let mut f = Flight::new(cfg, seed, 0).unwrap();
     let pts: Vec<[f64; 4]> = f.guidance.points().to_vec();
     let (mut ss, mut n) = (0.0, 0usize);
     let mut max_roll = 0f64;
@@ -49,7 +48,7 @@ fn fly(cfg: &FlightConfig, seconds: f64) -> Stats {
         let s = f.aircraft.state;
         let roll = euler_from_c_nb(&s.c_nb()).roll.to_degrees();
         max_roll = max_roll.max(roll.abs());
-        let nav = f.truth_nav().nav;
+        let nav = f.truth_nav(f.true_airspeed_m_s()).nav;
         let (pn, pe) = f.guidance.north_east(&nav);
         match f.guidance.mode {
             GuidanceMode::Line(i) => {
@@ -79,7 +78,7 @@ fn fly(cfg: &FlightConfig, seconds: f64) -> Stats {
 
 #[test]
 fn mission_calm_cross_track_rms_below_5_m() {
-    let s = fly(&mission_cfg(Severity::None, 0), 420.0);
+    let s = fly(&mission_cfg(Severity::None), 0, 420.0);
     println!(
         "calm: cross-track RMS {:.3} m over {} samples, max roll {:.2}°, max Δh {:.2} m",
         s.rms_m, s.samples, s.max_roll_deg, s.max_alt_err_m
@@ -93,7 +92,7 @@ fn mission_calm_cross_track_rms_below_5_m() {
 fn mission_moderate_turbulence_cross_track_rms_below_15_m() {
     // Three seeds: the requirement must hold for each, not on average.
     for seed in 1..=3 {
-        let s = fly(&mission_cfg(Severity::Moderate, seed), 420.0);
+        let s = fly(&mission_cfg(Severity::Moderate), seed, 420.0);
         println!(
             "moderate seed {seed}: cross-track RMS {:.3} m, max roll {:.2}°, max Δh {:.2} m",
             s.rms_m, s.max_roll_deg, s.max_alt_err_m
@@ -111,14 +110,14 @@ fn turns_respect_the_roll_limit() {
     // the turn entry) carries the bank ~0.5° past its command. With it, the bank
     // must stay within the limit, and the turns must still use it (> limit − 1.5°).
     for roll_max in [20.0, 30.0] {
-        let mut cfg = mission_cfg(Severity::None, 0);
+        let mut cfg = mission_cfg(Severity::None);
         cfg.autopilot.roll_max_deg = roll_max;
-        let s = fly(&cfg, 420.0);
+        let s = fly(&cfg, 0, 420.0);
         println!("limit {roll_max}°: max roll {:.3}°", s.max_roll_deg);
         // Control: the protection switched off over-banks (the test can fail).
         if roll_max == 30.0 {
             cfg.autopilot.bank_guard_gain = 0.0;
-            let s0 = fly(&cfg, 420.0);
+            let s0 = fly(&cfg, 0, 420.0);
             println!(
                 "limit {roll_max}°, no protection: max roll {:.3}°",
                 s0.max_roll_deg
@@ -141,7 +140,7 @@ fn ground_impact_and_stall_are_results() {
         ..Default::default()
     };
     cfg.mission.waypoints = vec![Waypoint::ne(3000.0, 0.0, 100.0, 25.0)];
-    let mut f = Flight::new(&cfg).unwrap();
+    let mut f = Flight::new(&cfg, 0, 0).unwrap();
     let mut st = FlightStatus::Ok;
     for _ in 0..20_000 {
         st = f.step();
@@ -165,7 +164,7 @@ fn ground_impact_and_stall_are_results() {
     let mut cfg = FlightConfig::default();
     cfg.autopilot.pitch_max_deg = 45.0;
     cfg.mission.waypoints = vec![Waypoint::ne(3000.0, 0.0, 300.0, 6.0)];
-    let mut f = Flight::new(&cfg).unwrap();
+    let mut f = Flight::new(&cfg, 0, 0).unwrap();
     let mut st = FlightStatus::Ok;
     for _ in 0..30_000 {
         st = f.step();
@@ -177,7 +176,7 @@ fn ground_impact_and_stall_are_results() {
 
     // Thrown nose-up beyond the 75° attitude bound (velocity level, α = 80°):
     // the run ends as a loss of control (or stall) at once.
-    let mut f = Flight::new(&FlightConfig::default()).unwrap();
+    let mut f = Flight::new(&FlightConfig::default(), 0, 0).unwrap();
     let s = f.aircraft.state;
     let c = insloop_core::attitude::c_nb_from_euler(&insloop_core::attitude::Euler::from_deg(
         0.0, 80.0, 0.0,
@@ -204,7 +203,7 @@ fn ground_impact_and_stall_are_results() {
 fn bad_config_names_the_key() {
     let mut cfg = FlightConfig::default();
     cfg.wind.speed_m_s = -3.0;
-    let e = Flight::new(&cfg).unwrap_err();
+    let e = Flight::new(&cfg, 0, 0).unwrap_err();
     assert!(e.to_string().starts_with("wind.speed_m_s"), "{e}");
     let mut cfg = FlightConfig::default();
     cfg.mission.waypoints = vec![Waypoint {
@@ -215,7 +214,7 @@ fn bad_config_names_the_key() {
         alt_m: 100.0,
         airspeed_m_s: 25.0,
     }];
-    let e = Flight::new(&cfg).unwrap_err();
+    let e = Flight::new(&cfg, 0, 0).unwrap_err();
     assert!(e.to_string().starts_with("mission.waypoints[0]"), "{e}");
     let e =
         insloop_core::flight::FlightConfig::from_toml_str("dt_s = 0.01\nbogus = 1\n").unwrap_err();
@@ -241,7 +240,7 @@ fn lat_lon_waypoints_map_to_north_east() {
         alt_m: 300.0,
         airspeed_m_s: 25.0,
     }];
-    let f = Flight::new(&cfg).unwrap();
+    let f = Flight::new(&cfg, 0, 0).unwrap();
     let (rho1, rho2) = insloop_core::earth::Earth::krasovsky().radii(lat0.to_radians());
     let n = 0.01f64.to_radians() * (rho1 + h0);
     let e = 0.02f64.to_radians() * (rho2 + h0) * lat0.to_radians().cos();

@@ -8,7 +8,8 @@
 
 use insloop_core::attitude::{c_nb_from_euler, Euler, V3};
 use insloop_core::earth::Earth;
-use insloop_core::ins::{nav_error, Algorithm, Ins, NavError, NavState, VerticalChannel};
+use insloop_core::ins::{Algorithm, Ins, VerticalChannel};
+use insloop_core::nav::{nav_error, NavError, NavState};
 use insloop_core::trajectory::{ideal_imu, KinematicPoint};
 
 const RATE_HZ: f64 = 100.0;

@@ -9,7 +9,8 @@
 
 use insloop_core::attitude::{c_nb_from_euler, dcm_from_rotvec, Euler, M3, V3};
 use insloop_core::earth::Earth;
-use insloop_core::ins::{nav_error, Algorithm, Ins, NavState, VerticalChannel};
+use insloop_core::ins::{Algorithm, Ins, VerticalChannel};
+use insloop_core::nav::{nav_error, NavState};
 
 fn rz(a: f64) -> M3 {
     dcm_from_rotvec(&V3::new(0.0, 0.0, a))

@@ -31,10 +31,10 @@ fn synthetic(run: u64) -> insloop_core::Result<RunOutput> {
 fn faulty(run: u64) -> insloop_core::Result<RunOutput> {
     match run {
         3 | 11 => panic!("boom {run}"),
-        5 => Err(Error::Diverged {
+        5 => Err(Error::Diverged(insloop_core::nav::Divergence {
             t_s: 1.0,
-            message: "test".into(),
-        }),
+            reason: "test",
+        })),
         7 => {
             let mut o = synthetic(run)?;
             o.status = Some(RunStatus::FlightEnded {

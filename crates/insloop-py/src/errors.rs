@@ -1,6 +1,7 @@
 //! Map engine errors to the Python exception tree defined in `insloop.errors`
-//! (ConfigError and InputError are ValueError subclasses, DivergedError a
-//! RuntimeError subclass, all InsloopError).
+//! (ConfigError and InputError are ValueError subclasses, all InsloopError).
+//! A divergence of a run is a result (its status), not an exception; the core's
+//! `Error::Diverged` only reaches Python as a plain InsloopError.
 
 use insloop_core::Error;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
@@ -20,9 +21,9 @@ pub fn to_py(e: Error) -> PyErr {
     Python::attach(|py| match &e {
         Error::Config { .. } => class_err(py, "ConfigError", e.to_string()),
         Error::Input { .. } => class_err(py, "InputError", e.to_string()),
-        Error::Diverged { .. } => match py
+        Error::Diverged(_) => match py
             .import("insloop.errors")
-            .and_then(|m| m.getattr("DivergedError"))
+            .and_then(|m| m.getattr("InsloopError"))
         {
             Ok(cls) => cls
                 .call1((e.to_string(),))

@@ -274,7 +274,7 @@ fn simulate_flight<'py>(
     ];
     let (cols, status) = py
         .detach(|| -> insloop_core::Result<_> {
-            let mut f = Flight::new(&cfg)?;
+            let mut f = Flight::new(&cfg, 0, 0)?;
             let steps = (duration_s / cfg.dt_s).round() as u64;
             let mut cols: Vec<Vec<f64>> = vec![Vec::new(); NAMES.len()];
             let push = |f: &Flight, cols: &mut Vec<Vec<f64>>| {

@@ -3,8 +3,9 @@
 use crate::errors::{bad_arg, to_py};
 use insloop_core::attitude::{c_nb_from_euler, Euler, V3};
 use insloop_core::earth::{Earth, EllipsoidKind};
-use insloop_core::ins::replay::{replay, ImuLog, ReplayOptions};
-use insloop_core::ins::{nav_error, Algorithm, NavState, VerticalChannel, VerticalRef};
+use insloop_core::ins::{Algorithm, VerticalChannel, VerticalRef};
+use insloop_core::nav::{nav_error, NavState};
+use insloop_core::replay::{replay, ImuLog, ReplayOptions};
 use insloop_core::trajectory::{Trajectory, TrajectorySpec};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
@@ -258,7 +259,7 @@ fn run_ins<'py>(
     let d = PyDict::new(py);
     let (status, t_div) = match &out.diverged {
         None => ("ok".to_string(), f64::NAN),
-        Some((t, why)) => (format!("diverged at t = {t} s: {why}"), *t),
+        Some(d) => (d.to_string(), d.t_s),
     };
     d.set_item("status", status)?;
     d.set_item("diverged_t_s", t_div)?;

@@ -9,8 +9,24 @@ use pyo3::types::PyDict;
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(scenario_resolve, m)?)?;
     m.add_function(wrap_pyfunction!(scenario_run, m)?)?;
-    m.add("SIM_CHANNELS", insloop_core::sim::CHANNELS.to_vec())?;
+    m.add_function(wrap_pyfunction!(channels, m)?)?;
     Ok(())
+}
+
+/// The channel registry: a list of {"name", "unit", "long_name", "group"},
+/// the closed loop's row channels in row order, then the per-run statistics.
+#[pyfunction]
+fn channels(py: Python<'_>) -> PyResult<Vec<Bound<'_, PyDict>>> {
+    insloop_core::sim::channels::all()
+        .map(|c| {
+            let d = PyDict::new(py);
+            d.set_item("name", c.name)?;
+            d.set_item("unit", c.unit)?;
+            d.set_item("long_name", c.long_name)?;
+            d.set_item("group", c.group.name())?;
+            Ok(d)
+        })
+        .collect()
 }
 
 /// Parse and validate scenario TOML text; return the resolved scenario as
@@ -40,10 +56,7 @@ fn scenario_run<'py>(
     let status = out.status.clone().unwrap_or(RunStatus::Ok);
     d.set_item("status", status.name())?;
     d.set_item("status_text", status.describe())?;
-    let t_end = match &status {
-        RunStatus::Ok => f64::NAN,
-        RunStatus::FlightEnded { t_s, .. } | RunStatus::Diverged { t_s, .. } => *t_s,
-    };
+    let t_end = status.t_s().unwrap_or(f64::NAN);
     d.set_item("status_t_s", t_end)?;
     d.set_item("t_s", PyArray1::from_vec(py, out.t_s))?;
     let ch = PyDict::new(py);

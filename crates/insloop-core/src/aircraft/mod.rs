@@ -8,7 +8,6 @@
 pub mod actuators;
 pub mod aerodynamics;
 pub mod airframe;
-pub mod pitot;
 pub mod propulsion;
 pub mod rigid_body;
 pub mod trim;
@@ -16,13 +15,12 @@ pub mod trim;
 pub use actuators::{Actuator, Actuators};
 pub use aerodynamics::{AirData, Controls};
 pub use airframe::Airframe;
-pub use pitot::{AirDataConfig, Pitot};
 pub use rigid_body::{Aux, RigidBody, RigidBodyState, StepInput};
 pub use trim::{trim, Trim, TrimCondition};
 
 use crate::attitude::{M3, V3};
 use crate::earth::Earth;
-use crate::ins::NavState;
+use crate::nav::NavState;
 
 /// Everything the truth provides after a step (at the step's end time `t_s`).
 #[derive(Clone, Copy, Debug, PartialEq)]

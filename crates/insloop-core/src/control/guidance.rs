@@ -18,7 +18,7 @@
 use super::AutopilotCommand;
 use crate::earth::{wrap_pi, Earth};
 use crate::error::{Error, Result};
-use crate::ins::NavState;
+use crate::nav::NavState;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::{FRAC_PI_2, PI};
 

@@ -11,7 +11,7 @@ pub use autopilot::{Autopilot, AutopilotCommand, AutopilotConfig, Gains};
 pub use guidance::{Guidance, GuidanceConfig, GuidanceMode, MissionConfig, Waypoint};
 
 use crate::attitude::V3;
-use crate::ins::NavState;
+use crate::nav::NavState;
 
 /// What the autopilot reads each step, and where each signal comes from:
 /// - `nav`: attitude, velocity and position — the truth or the SINS solution;

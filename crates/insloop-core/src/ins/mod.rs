@@ -9,39 +9,19 @@
 //!   §7.2.2.2; Groves 2nd ed. §5.5) — module [`increments`].
 //!
 //! The vertical channel is `Inertial` (free, as in the seed) or `Fixed` (height
-//! and vertical velocity held to an external reference each step). A baro-damped
-//! loop will be a third variant of [`VerticalChannel`]: `Ins::apply_vertical` is
-//! the one place it hooks in.
+//! and vertical velocity held to an external reference, [`Ins::hold_vertical`],
+//! between references the last one). Adding an algorithm: a variant of
+//! [`Algorithm`], its step function, and its arms in `Ins::step_*` and
+//! `Algorithm::sample_form` — nothing outside this module.
 
 pub mod increments;
-pub mod replay;
 pub mod seed;
 
-use crate::attitude::{angle_diff, euler_from_c_nb, orthonormalise, Euler, M3, V3};
+use crate::attitude::{orthonormalise, M3, V3};
 use crate::earth::Earth;
 use crate::error::{Error, Result};
+use crate::nav::NavState;
 use serde::{Deserialize, Serialize};
-
-/// A navigation solution (or a truth state) in the ENU frame.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct NavState {
-    /// Geodetic latitude φ, rad.
-    pub lat: f64,
-    /// Longitude λ, rad.
-    pub lon: f64,
-    /// Height above the ellipsoid H, m.
-    pub alt_m: f64,
-    /// Earth-relative velocity in n (E, N, U), m/s.
-    pub v_n: V3,
-    /// Body (FRD) → navigation (ENU) DCM.
-    pub c_nb: M3,
-}
-
-impl NavState {
-    pub fn euler(&self) -> Euler {
-        euler_from_c_nb(&self.c_nb)
-    }
-}
 
 /// Mechanisation algorithm.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -68,6 +48,23 @@ impl Algorithm {
             Self::Increments => "increments",
         }
     }
+    /// The IMU sample form the algorithm integrates best: the closed loop
+    /// asks the IMU for it (rates sampled at the step ends for the seed's
+    /// equations, increments for the Δθ/Δv algorithm).
+    pub fn sample_form(self) -> SampleForm {
+        match self {
+            Self::Seed => SampleForm::Rates,
+            Self::Increments => SampleForm::Increments,
+        }
+    }
+}
+
+/// How an IMU sample is expressed: increments over the interval (Δθ, Δv) or
+/// rates sampled at its end (ω_ib^b, f_b).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SampleForm {
+    Rates,
+    Increments,
 }
 
 /// Vertical-channel mode.
@@ -168,10 +165,16 @@ impl Ins {
         &self.state
     }
 
-    /// Set the reference used by `VerticalChannel::Fixed` from now on.
+    /// A vertical reference at the current time: a `Fixed` channel takes its
+    /// height and vertical velocity now and holds them until the next one;
+    /// an `Inertial` channel ignores it.
     #[inline]
-    pub fn set_vertical_ref(&mut self, r: VerticalRef) {
-        self.vref = r;
+    pub fn hold_vertical(&mut self, r: VerticalRef) {
+        if self.vertical == VerticalChannel::Fixed {
+            self.vref = r;
+            self.state.alt_m = r.alt_m;
+            self.state.v_n.z = r.v_up_m_s;
+        }
     }
 
     /// Advance over one interval of length `dt` from sampled rates at its start
@@ -217,61 +220,5 @@ impl Ins {
             }
         }
         self.state.c_nb = orthonormalise(&self.state.c_nb);
-    }
-}
-
-/// SINS − truth, in the units of DESIGN.md §8 (metres, m/s, radians).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct NavError {
-    pub east_m: f64,
-    pub north_m: f64,
-    pub up_m: f64,
-    pub v_n: V3,
-    pub heading: f64,
-    pub pitch: f64,
-    pub roll: f64,
-}
-
-impl NavError {
-    /// The nine error values in the order and units of the `err_*` names of
-    /// DESIGN.md §8: east, north, up (m), velocity E, N, U (m/s), heading,
-    /// pitch, roll (deg).
-    #[inline]
-    pub fn row_deg(&self) -> [f64; 9] {
-        [
-            self.east_m,
-            self.north_m,
-            self.up_m,
-            self.v_n.x,
-            self.v_n.y,
-            self.v_n.z,
-            self.heading.to_degrees(),
-            self.pitch.to_degrees(),
-            self.roll.to_degrees(),
-        ]
-    }
-}
-
-/// Position error in metres along the truth's local E, N, U; angle errors
-/// wrapped to (−π, π].
-pub fn nav_error(earth: &Earth, ins: &NavState, truth: &NavState) -> NavError {
-    let d = earth.enu_offset_m(
-        ins.lat,
-        ins.lon,
-        ins.alt_m,
-        truth.lat,
-        truth.lon,
-        truth.alt_m,
-    );
-    let ei = ins.euler();
-    let et = truth.euler();
-    NavError {
-        east_m: d[0],
-        north_m: d[1],
-        up_m: d[2],
-        v_n: ins.v_n - truth.v_n,
-        heading: angle_diff(ei.heading, et.heading),
-        pitch: ei.pitch - et.pitch,
-        roll: angle_diff(ei.roll, et.roll),
     }
 }

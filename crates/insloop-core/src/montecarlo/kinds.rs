@@ -6,9 +6,11 @@ use crate::attitude::{c_nb_from_euler, Euler, V3};
 use crate::earth::{Earth, EllipsoidKind};
 use crate::error::{Error, Result};
 use crate::imu::{config::ImuConfig, Imu, SensorPerturbation};
-use crate::ins::replay::runaway;
-use crate::ins::{nav_error, Algorithm, Ins, NavState, VerticalChannel};
-use crate::sim::{RunOutput, RunStatus};
+use crate::ins::{Algorithm, Ins, SampleForm, VerticalChannel};
+use crate::nav::{nav_error, runaway, Divergence, NavState};
+use crate::navigator::Navigator;
+use crate::sim::{channels, Group, RunOutput, RunStatus};
+use crate::thermal::Compensator;
 use crate::trajectory::{ideal_imu, KinematicPoint};
 use serde::Deserialize;
 
@@ -30,13 +32,10 @@ impl RunKind {
             "stationary_bias" => Ok(Self::StationaryBias(Box::new(StationaryBias::from_table(
                 cfg,
             )?))),
-            "scenario" => {
-                let text = toml::to_string(cfg)
-                    .map_err(|e| Error::config("scenario", format!("internal: {e}")))?;
-                Ok(Self::Scenario(Box::new(crate::sim::Scenario::from_toml(
-                    &text, "scenario",
-                )?)))
-            }
+            "scenario" => Ok(Self::Scenario(Box::new(crate::sim::Scenario::from_table(
+                cfg.clone(),
+                "scenario",
+            )?))),
             _ => Err(Error::config(
                 "kind",
                 format!(
@@ -55,7 +54,6 @@ impl RunKind {
             Self::Scenario(sc) => {
                 let mut sc = (**sc).clone();
                 sc.seed = seed;
-                sc.flight.seed = seed;
                 crate::sim::run(&sc, run)
             }
         }
@@ -124,11 +122,7 @@ pub struct StationaryBias {
 /// The recorded channels: the navigation-error and sensor-error block of the
 /// closed loop's record (same names, same order).
 pub fn stationary_channels() -> Vec<&'static str> {
-    let first = crate::sim::CHANNELS
-        .iter()
-        .position(|c| *c == "err_east_m")
-        .expect("err_east_m is a closed-loop channel");
-    crate::sim::CHANNELS[first..first + 15].to_vec()
+    channels::names_in(&[Group::Error, Group::SensorError])
 }
 
 impl StationaryBias {
@@ -198,10 +192,10 @@ impl StationaryBias {
             panic!("injected panic in run {run}");
         }
         if c.inject_error_runs.contains(&run) {
-            return Err(Error::Diverged {
+            return Err(Error::Diverged(Divergence {
                 t_s: 0.0,
-                message: format!("injected error in run {run}"),
-            });
+                reason: "injected error",
+            }));
         }
         let diverge_at = c
             .inject_divergence_runs
@@ -229,43 +223,38 @@ impl StationaryBias {
         let rate = c.imu_rate_hz;
         let dt = 1.0 / rate;
         let mut imu = Imu::from_params(&self.imu, rate, seed, run)?;
-        let mut ins = Ins::new(earth, truth, c.algorithm, c.vertical);
+        let ins = Ins::new(earth, truth, c.algorithm, c.vertical);
         let pert = SensorPerturbation::default();
         let n_out = (self.n_steps / self.every) as usize;
         let mut out = RunOutput::new(stationary_channels(), n_out);
-        // Rates: interval k uses the samples at its two ends.
-        let mut prev = imu.step_rates(&w, &f, &pert);
+        // Rates: interval k uses the samples at its two ends (the first one
+        // is drawn whatever the algorithm, so runs share their streams).
+        let first = imu.step_rates(&w, &f, &pert);
+        let mut nav = Navigator::new(ins, Compensator::disabled(), (first.gyro, first.accel), 0.0);
+        let form = nav.sample_form();
+        let (dth, dv) = (w * dt, f * dt);
         for k in 1..=self.n_steps {
-            let (ge, ae) = match c.algorithm {
-                Algorithm::Seed => {
-                    let cur = imu.step_rates(&w, &f, &pert);
-                    ins.step_rates(&prev.gyro, &prev.accel, &cur.gyro, &cur.accel, dt);
-                    prev = cur;
-                    (prev.gyro_err, prev.accel_err)
-                }
-                Algorithm::Increments => {
-                    let o = imu.step_increments(&(w * dt), &(f * dt), &pert);
-                    ins.step_increments(&o.gyro, &o.accel, dt);
-                    (o.gyro_err / dt, o.accel_err / dt)
-                }
+            let (sample, o) =
+                crate::sim::engine::measure(&mut imu, form, (&w, &f), (&dth, &dv), dt, &pert);
+            nav.propagate(&sample, f64::NAN);
+            let (ge, ae) = match form {
+                SampleForm::Rates => (o.gyro_err, o.accel_err),
+                SampleForm::Increments => (o.gyro_err / dt, o.accel_err / dt),
             };
             let t = k as f64 * dt;
             if Some(k) == diverge_at {
-                out.status = Some(RunStatus::Diverged {
+                out.status = Some(RunStatus::Diverged(Divergence {
                     t_s: t,
-                    reason: format!("injected divergence in run {run}"),
-                });
+                    reason: "injected divergence",
+                }));
                 return Ok(out);
             }
             if k % self.every == 0 {
-                if let Some(why) = runaway(ins.state()) {
-                    out.status = Some(RunStatus::Diverged {
-                        t_s: t,
-                        reason: why.into(),
-                    });
+                if let Some(reason) = runaway(nav.state()) {
+                    out.status = Some(RunStatus::Diverged(Divergence { t_s: t, reason }));
                     return Ok(out);
                 }
-                let er = nav_error(&earth, ins.state(), &truth).row_deg();
+                let er = nav_error(&earth, nav.state(), &truth).row_deg();
                 out.push(
                     t,
                     &[

@@ -121,7 +121,7 @@ fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
 
 fn error_kind(e: &Error) -> &'static str {
     match e {
-        Error::Diverged { .. } => "diverged",
+        Error::Diverged(_) => "diverged",
         Error::Config { .. } => "config_error",
         Error::Input { .. } => "input_error",
     }

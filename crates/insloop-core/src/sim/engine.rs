@@ -1,9 +1,10 @@
 //! The closed loop, one fixed IMU step at a time (DESIGN.md §4):
 //!
-//! truth dynamics (flight: aircraft + environment, RK4) → ideal IMU (Δθ, Δv of
-//! the same integration) → thermal stage (IMU temperature, its sensor reading,
-//! temperature-dependent errors) → IMU error model → compensation (sees only
-//! the sensor reading) → SINS → autopilot (fed by the SINS or the truth) →
+//! truth dynamics (flight: aircraft + environment, RK4) → thermal stage (IMU
+//! temperature, its sensor reading, temperature-dependent errors) → aiding
+//! sensors (truth → measurements) → ideal IMU (Δθ, Δv of the same integration)
+//! → IMU error model → navigator (compensation, which sees only the sensor
+//! reading → SINS → aiding) → autopilot (fed by the navigator or the truth) →
 //! actuators → truth dynamics.
 //!
 //! Data flows one way: each stage reads what the previous produced this step;
@@ -11,75 +12,19 @@
 //! sensor-error channels are the mean over that output interval (what the SINS
 //! integrated), the rest are samples.
 
+use super::channels::{self, Row};
 use super::output::{RunOutput, RunStatus};
 use super::scenario::{NavSource, Scenario};
 use crate::attitude::{c_nb_from_euler, euler_from_c_nb, Euler, V3};
-use crate::control::NavInput;
 use crate::earth::Earth;
 use crate::error::Result;
 use crate::flight::{Flight, FlightStatus};
-use crate::imu::{Imu, SensorPerturbation};
-use crate::ins::replay::runaway;
-use crate::ins::{nav_error, Algorithm, Ins, NavState, VerticalChannel, VerticalRef};
-use crate::thermal::{Compensator, ThermalStage};
-
-/// Recorded channels, in row order (names of DESIGN.md §8 plus controls,
-/// autopilot commands and the temperature-induced error components).
-pub const CHANNELS: &[&str] = &[
-    "true_lat_deg",
-    "true_lon_deg",
-    "true_alt_m",
-    "true_v_east_m_s",
-    "true_v_north_m_s",
-    "true_v_up_m_s",
-    "true_heading_deg",
-    "true_pitch_deg",
-    "true_roll_deg",
-    "airspeed_m_s",
-    "ins_lat_deg",
-    "ins_lon_deg",
-    "ins_alt_m",
-    "ins_v_east_m_s",
-    "ins_v_north_m_s",
-    "ins_v_up_m_s",
-    "ins_heading_deg",
-    "ins_pitch_deg",
-    "ins_roll_deg",
-    "err_east_m",
-    "err_north_m",
-    "err_up_m",
-    "err_v_east_m_s",
-    "err_v_north_m_s",
-    "err_v_up_m_s",
-    "err_heading_deg",
-    "err_pitch_deg",
-    "err_roll_deg",
-    "accel_err_x_m_s2",
-    "accel_err_y_m_s2",
-    "accel_err_z_m_s2",
-    "gyro_err_x_rad_s",
-    "gyro_err_y_rad_s",
-    "gyro_err_z_rad_s",
-    "accel_temp_err_x_m_s2",
-    "accel_temp_err_y_m_s2",
-    "accel_temp_err_z_m_s2",
-    "gyro_temp_err_x_rad_s",
-    "gyro_temp_err_y_rad_s",
-    "gyro_temp_err_z_rad_s",
-    "imu_temp_c",
-    "imu_temp_meas_c",
-    "wind_east_m_s",
-    "wind_north_m_s",
-    "wind_up_m_s",
-    "elevator_deg",
-    "aileron_deg",
-    "rudder_deg",
-    "throttle",
-    "cmd_course_deg",
-    "cmd_alt_m",
-    "cmd_airspeed_m_s",
-    "airspeed_meas_m_s",
-];
+use crate::imu::{Imu, ImuOutput, SensorPerturbation};
+use crate::ins::{Ins, SampleForm};
+use crate::nav::{nav_error, runaway, Divergence, NavState};
+use crate::navigator::{ImuSample, Navigator};
+use crate::sensors::{HeightReference, Pitot, SensorTruth, Sensors};
+use crate::thermal::ThermalStage;
 
 /// Sums over one output interval of the sensor-error channels.
 #[derive(Clone, Copy, Default)]
@@ -97,8 +42,8 @@ pub struct Sim {
     flight: Flight,
     imu: Imu,
     thermal: ThermalStage,
-    comp: Compensator,
-    ins: Ins,
+    sensors: Sensors,
+    navigator: Navigator,
     source: NavSource,
     dt: f64,
     steps: usize,
@@ -106,47 +51,44 @@ pub struct Sim {
     // Per-run sensor statistics (records of ≥ 2 s): rows per second.
     with_stats: bool,
     per_s: usize,
-    // For the seed algorithm (sampled rates): the previous measured rates.
-    prev_rates: (V3, V3),
     last_thermal: (f64, f64),
     sums: ErrorSums,
 }
 
-/// Run `run` of a scenario: its dispersions drawn, the run index set.
-fn with_run(sc: &Scenario, run: u64) -> Result<Scenario> {
-    let mut s = sc.for_run(run)?;
-    s.flight.run = run;
-    Ok(s)
-}
-
 impl Sim {
-    /// Build run `run` of `scenario` (random streams keyed by (seed, run, name)).
+    /// Build run `run` of `scenario`: its dispersions drawn, every random
+    /// stream keyed by (seed, run, name).
     pub fn new(scenario: &Scenario, run: u64) -> Result<Self> {
-        let sc = with_run(scenario, run)?;
-        let flight = Flight::new(&sc.flight)?;
+        let sc = scenario.for_run(run)?;
+        let flight = Flight::new(&sc.flight, sc.seed, run)?;
         let earth = flight.earth;
         let dt = sc.flight.dt_s;
         let imu = Imu::new(&sc.imu, sc.rates.imu_hz, sc.seed, run)?;
-        let truth = flight.truth_nav().nav;
+        let airspeed0 = sc.flight.initial.airspeed_m_s;
+        let truth = flight.truth_nav(airspeed0).nav;
         let thermal = ThermalStage::new(&sc.thermal, dt, truth.alt_m, sc.seed, run)?;
         let comp = sc.compensation.build(&sc.thermal, sc.seed, run)?;
         let init = perturbed_init(&earth, &truth, &sc);
         let ins = Ins::new(earth, init, sc.ins.algorithm, sc.ins.vertical);
         let t0 = flight.truth();
+        let navigator = Navigator::new(ins, comp, (t0.omega_ib_b, t0.f_b), airspeed0);
+        let sensors = Sensors {
+            pitot: Pitot::new(&sc.flight.air_data, airspeed0, sc.seed, run),
+            height: HeightReference,
+        };
         Ok(Self {
             earth,
             flight,
             imu,
             thermal,
-            comp,
-            ins,
+            sensors,
+            navigator,
             source: sc.navigation.source,
             dt,
             steps: sc.steps(),
             every: sc.output_every(),
             with_stats: sc.duration_s >= 2.0,
             per_s: sc.rates.output_hz.round().max(1.0) as usize,
-            prev_rates: (t0.omega_ib_b, t0.f_b),
             last_thermal: (f64::NAN, f64::NAN),
             sums: ErrorSums::default(),
         })
@@ -154,55 +96,70 @@ impl Sim {
 
     /// Run to the end (or to the first failure) and return the record.
     pub fn run(mut self) -> RunOutput {
-        let mut out = RunOutput::new(CHANNELS.to_vec(), self.steps / self.every + 2);
-        let mut row = vec![0.0; CHANNELS.len()];
-        // The thermal stage's state at t = 0 for the first row.
+        let mut out = RunOutput::new(channels::row_names(), self.steps / self.every + 2);
+        // The thermal stage's state at t = 0 for the first row. Row 0 has no
+        // sensor interval behind it: it is held back until the first interval
+        // is done and takes its errors (a backward hold), so every row is finite.
         self.last_thermal = (self.thermal.model.temp_c(), self.thermal.sensor.reading_c());
-        self.record(&mut row, &mut out);
-        let mut nav_in = self.flight.truth_nav();
+        let mut first = Some((self.flight.t_s(), self.row()));
+        let mut nav_in = self.flight.truth_nav(self.sensors.pitot.last_m_s());
         for k in 1..=self.steps {
             // 1. Truth dynamics over (t_{k−1}, t_k], the autopilot fed by the
             //    navigation input formed at t_{k−1}.
             let status = self.flight.step_with_nav(&nav_in);
-            if !status.is_ok() {
-                out.status = Some(flight_status(&status));
-                self.record(&mut row, &mut out);
-                return out;
-            }
-            // 2. Ideal IMU: the increments of the same RK4 integration.
-            let (dth_true, dv_true) = self.flight.aircraft.increments();
-            // 3. Thermal stage at the truth's height.
+            // 2. Thermal stage at the truth's height.
             let th = self.thermal.step(self.flight.aircraft.state.alt_m);
             self.last_thermal = (th.temp_c, th.temp_meas_c);
-            // 4.–5. Sensor errors, compensation, SINS.
-            let w_meas =
-                self.sense_and_navigate(&dth_true, &dv_true, &th.perturbation, th.temp_meas_c);
-            if let Some(reason) = runaway(self.ins.state()) {
-                out.status = Some(RunStatus::Diverged {
-                    t_s: k as f64 * self.dt,
-                    reason: format!("SINS: {reason}"),
-                });
+            // 3. Aiding sensors read the truth at t_k.
+            let meas = self.sensors.step(k as u64, &self.sensor_truth(th.temp_c));
+            if !status.is_ok() {
+                out.status = Some(flight_status(&status));
+                push_first(&mut first, &mut out);
+                let row = self.row();
+                self.push(&row, &mut out);
                 return out;
             }
-            if k == 1 {
-                // Row 0 (t = 0) has no sensor interval behind it: it takes the
-                // errors of the first interval (a backward hold), so every row
-                // is finite.
-                self.backfill_first_row(&mut out);
+            // 4. Ideal IMU: the increments of the same RK4 integration, then
+            //    the IMU's errors, in the form the SINS integrates.
+            let (dth_true, dv_true) = self.flight.aircraft.increments();
+            let form = self.navigator.sample_form();
+            let dt = self.dt;
+            let rates = (dth_true / dt, dv_true / dt);
+            let (sample, _) = measure(
+                &mut self.imu,
+                form,
+                (&rates.0, &rates.1),
+                (&dth_true, &dv_true),
+                dt,
+                &th.perturbation,
+            );
+            // 5. Navigator: compensation + SINS, then the measurements.
+            self.navigator.propagate(&sample, th.temp_meas_c);
+            self.navigator.aid(&meas);
+            self.accumulate(&dth_true, &dv_true, &th.perturbation, th.temp_meas_c);
+            if let Some(reason) = runaway(self.navigator.state()) {
+                out.status = Some(RunStatus::Diverged(Divergence {
+                    t_s: k as f64 * self.dt,
+                    reason,
+                }));
+                push_first(&mut first, &mut out);
+                return out;
+            }
+            if let Some((t0, mut r0)) = first.take() {
+                set_sensor_errors(&mut r0, &means(&self.sums));
+                out.push(t0, &r0.values());
             }
             // 6. What the autopilot reads next step.
             nav_in = match self.source {
-                NavSource::Truth => self.flight.truth_nav(),
-                NavSource::Sins => NavInput {
-                    nav: *self.ins.state(),
-                    omega_b: w_meas,
-                    airspeed_m_s: self.flight.airspeed_measured_m_s(),
-                },
+                NavSource::Truth => self.flight.truth_nav(self.sensors.pitot.last_m_s()),
+                NavSource::Sins => self.navigator.output(),
             };
             if k % self.every == 0 {
-                self.record(&mut row, &mut out);
+                let row = self.row();
+                self.push(&row, &mut out);
             }
         }
+        push_first(&mut first, &mut out);
         out.status = Some(RunStatus::Ok);
         if self.with_stats {
             super::stats::append(&mut out, self.per_s);
@@ -210,154 +167,172 @@ impl Sim {
         out
     }
 
-    /// IMU errors, compensation and the SINS step; returns the compensated
-    /// gyro rate (rad/s) the autopilot may read.
+    /// Error channels: what reached the SINS minus the ideal input, and the
+    /// temperature-induced part of it (after compensation when it is on).
     #[inline]
-    fn sense_and_navigate(
-        &mut self,
-        dth: &V3,
-        dv: &V3,
-        pert: &SensorPerturbation,
-        t_meas: f64,
-    ) -> V3 {
+    fn accumulate(&mut self, dth: &V3, dv: &V3, pert: &SensorPerturbation, t_meas: f64) {
         let dt = self.dt;
         let (w_true, f_true) = (dth / dt, dv / dt);
-        let (w, f) = match self.ins.algorithm {
-            Algorithm::Increments => {
-                let o = self.imu.step_increments(dth, dv, pert);
-                let (mut a, mut b) = (o.gyro, o.accel);
-                self.comp.apply_increments(t_meas, dt, &mut a, &mut b);
-                if self.ins.vertical == VerticalChannel::Fixed {
-                    self.ins.set_vertical_ref(self.vertical_ref());
-                }
-                self.ins.step_increments(&a, &b, dt);
-                (a / dt, b / dt)
-            }
-            Algorithm::Seed => {
-                let o = self.imu.step_rates(&w_true, &f_true, pert);
-                let (mut a, mut b) = (o.gyro, o.accel);
-                self.comp.apply_rates(t_meas, &mut a, &mut b);
-                if self.ins.vertical == VerticalChannel::Fixed {
-                    self.ins.set_vertical_ref(self.vertical_ref());
-                }
-                let (w0, f0) = self.prev_rates;
-                self.ins.step_rates(&w0, &f0, &a, &b, dt);
-                self.prev_rates = (a, b);
-                (a, b)
-            }
-        };
-        // Error channels: what reaches the SINS minus the ideal input, and the
-        // temperature-induced part of it (after compensation when it is on).
-        let (gt, at) = self.comp.thermal_residual(t_meas, &w_true, &f_true, pert);
+        let (w, f) = self.navigator.rates();
+        let (gt, at) = self.navigator.thermal_residual(t_meas, &w_true, &f_true, pert);
         let s = &mut self.sums;
         s.n += 1;
         s.gyro += w - w_true;
         s.accel += f - f_true;
         s.gyro_t += gt;
         s.accel_t += at;
-        w
     }
 
-    fn backfill_first_row(&self, out: &mut RunOutput) {
-        let s = &self.sums;
-        let n = f64::from(s.n.max(1));
-        let vals = [s.accel / n, s.gyro / n, s.accel_t / n, s.gyro_t / n];
-        let first = CHANNELS
-            .iter()
-            .position(|c| *c == "accel_err_x_m_s2")
-            .expect("channel");
-        for (i, v) in vals.iter().enumerate() {
-            for j in 0..3 {
-                out.data[first + 3 * i + j][0] = v[j];
-            }
-        }
-    }
-
-    /// The `fixed` vertical channel follows the true height (a perfect
-    /// barometric altitude).
-    fn vertical_ref(&self) -> VerticalRef {
+    fn sensor_truth(&self, board_temp_c: f64) -> SensorTruth {
         let s = &self.flight.aircraft.state;
-        VerticalRef {
-            alt_m: s.alt_m,
-            v_up_m_s: s.v_n.z,
+        SensorTruth {
+            t_s: self.flight.t_s(),
+            nav: NavState {
+                lat: s.lat,
+                lon: s.lon,
+                alt_m: s.alt_m,
+                v_n: s.v_n,
+                c_nb: s.c_nb(),
+            },
+            omega_ib_b: s.omega_ib_b,
+            airspeed_m_s: self.flight.true_airspeed_m_s(),
+            air_temp_k: self.flight.last_env.temperature_k,
+            board_temp_c,
         }
     }
 
-    fn record(&mut self, row: &mut [f64], out: &mut RunOutput) {
+    /// The row at the current time; the sensor-error sums of the interval
+    /// behind it are consumed.
+    fn row(&mut self) -> Row {
         let t = self.flight.truth();
         let truth = t.nav();
-        let ins = *self.ins.state();
+        let ins = *self.navigator.state();
         let et = euler_from_c_nb(&truth.c_nb);
         let ei = euler_from_c_nb(&ins.c_nb);
         let er = nav_error(&self.earth, &ins, &truth).row_deg();
-        let s = self.sums;
-        let n = f64::from(s.n.max(1));
-        let nan3 = V3::repeat(f64::NAN);
-        let (acc, gyr, acc_t, gyr_t) = if s.n == 0 {
-            (nan3, nan3, nan3, nan3)
-        } else {
-            (s.accel / n, s.gyro / n, s.accel_t / n, s.gyro_t / n)
-        };
-        self.sums = ErrorSums::default();
         let c = self.flight.controls();
         let cmd = self.flight.last_command;
-        let vals = [
-            truth.lat.to_degrees(),
-            wrap180(truth.lon.to_degrees()),
-            truth.alt_m,
-            truth.v_n.x,
-            truth.v_n.y,
-            truth.v_n.z,
-            et.heading.to_degrees(),
-            et.pitch.to_degrees(),
-            wrap180(et.roll.to_degrees()),
-            t.airspeed_m_s,
-            ins.lat.to_degrees(),
-            wrap180(ins.lon.to_degrees()),
-            ins.alt_m,
-            ins.v_n.x,
-            ins.v_n.y,
-            ins.v_n.z,
-            ei.heading.to_degrees(),
-            ei.pitch.to_degrees(),
-            wrap180(ei.roll.to_degrees()),
-            er[0],
-            er[1],
-            er[2],
-            er[3],
-            er[4],
-            er[5],
-            er[6],
-            er[7],
-            er[8],
-            acc.x,
-            acc.y,
-            acc.z,
-            gyr.x,
-            gyr.y,
-            gyr.z,
-            acc_t.x,
-            acc_t.y,
-            acc_t.z,
-            gyr_t.x,
-            gyr_t.y,
-            gyr_t.z,
-            self.last_thermal.0,
-            self.last_thermal.1,
-            t.wind_n.x,
-            t.wind_n.y,
-            t.wind_n.z,
-            c.elevator.to_degrees(),
-            c.aileron.to_degrees(),
-            c.rudder.to_degrees(),
-            c.throttle,
-            cmd.course.to_degrees().rem_euclid(360.0),
-            cmd.altitude_m,
-            cmd.airspeed_m_s,
-            self.flight.airspeed_measured_m_s(),
-        ];
-        row.copy_from_slice(&vals);
-        out.push(t.t_s, row);
+        let [acc, gyr, acc_t, gyr_t] = means(&self.sums);
+        self.sums = ErrorSums::default();
+        Row {
+            true_lat_deg: truth.lat.to_degrees(),
+            true_lon_deg: wrap180(truth.lon.to_degrees()),
+            true_alt_m: truth.alt_m,
+            true_v_east_m_s: truth.v_n.x,
+            true_v_north_m_s: truth.v_n.y,
+            true_v_up_m_s: truth.v_n.z,
+            true_heading_deg: et.heading.to_degrees(),
+            true_pitch_deg: et.pitch.to_degrees(),
+            true_roll_deg: wrap180(et.roll.to_degrees()),
+            airspeed_m_s: t.airspeed_m_s,
+            ins_lat_deg: ins.lat.to_degrees(),
+            ins_lon_deg: wrap180(ins.lon.to_degrees()),
+            ins_alt_m: ins.alt_m,
+            ins_v_east_m_s: ins.v_n.x,
+            ins_v_north_m_s: ins.v_n.y,
+            ins_v_up_m_s: ins.v_n.z,
+            ins_heading_deg: ei.heading.to_degrees(),
+            ins_pitch_deg: ei.pitch.to_degrees(),
+            ins_roll_deg: wrap180(ei.roll.to_degrees()),
+            err_east_m: er[0],
+            err_north_m: er[1],
+            err_up_m: er[2],
+            err_v_east_m_s: er[3],
+            err_v_north_m_s: er[4],
+            err_v_up_m_s: er[5],
+            err_heading_deg: er[6],
+            err_pitch_deg: er[7],
+            err_roll_deg: er[8],
+            imu_temp_c: self.last_thermal.0,
+            imu_temp_meas_c: self.last_thermal.1,
+            wind_east_m_s: t.wind_n.x,
+            wind_north_m_s: t.wind_n.y,
+            wind_up_m_s: t.wind_n.z,
+            elevator_deg: c.elevator.to_degrees(),
+            aileron_deg: c.aileron.to_degrees(),
+            rudder_deg: c.rudder.to_degrees(),
+            throttle: c.throttle,
+            cmd_course_deg: cmd.course.to_degrees().rem_euclid(360.0),
+            cmd_alt_m: cmd.altitude_m,
+            cmd_airspeed_m_s: cmd.airspeed_m_s,
+            airspeed_meas_m_s: self.sensors.pitot.last_m_s(),
+            accel_err_x_m_s2: acc.x,
+            accel_err_y_m_s2: acc.y,
+            accel_err_z_m_s2: acc.z,
+            gyro_err_x_rad_s: gyr.x,
+            gyro_err_y_rad_s: gyr.y,
+            gyro_err_z_rad_s: gyr.z,
+            accel_temp_err_x_m_s2: acc_t.x,
+            accel_temp_err_y_m_s2: acc_t.y,
+            accel_temp_err_z_m_s2: acc_t.z,
+            gyro_temp_err_x_rad_s: gyr_t.x,
+            gyro_temp_err_y_rad_s: gyr_t.y,
+            gyro_temp_err_z_rad_s: gyr_t.z,
+        }
+    }
+
+    fn push(&self, row: &Row, out: &mut RunOutput) {
+        out.push(self.flight.t_s(), &row.values());
+    }
+}
+
+/// Means over an output interval of the sensor errors: accel, gyro and their
+/// temperature-induced parts (NaN for an empty interval).
+#[inline]
+fn means(s: &ErrorSums) -> [V3; 4] {
+    if s.n == 0 {
+        return [V3::repeat(f64::NAN); 4];
+    }
+    let n = f64::from(s.n);
+    [s.accel / n, s.gyro / n, s.accel_t / n, s.gyro_t / n]
+}
+
+/// Overwrite a row's sensor-error channels (the held-back first row).
+fn set_sensor_errors(r: &mut Row, m: &[V3; 4]) {
+    let [acc, gyr, acc_t, gyr_t] = *m;
+    r.accel_err_x_m_s2 = acc.x;
+    r.accel_err_y_m_s2 = acc.y;
+    r.accel_err_z_m_s2 = acc.z;
+    r.gyro_err_x_rad_s = gyr.x;
+    r.gyro_err_y_rad_s = gyr.y;
+    r.gyro_err_z_rad_s = gyr.z;
+    r.accel_temp_err_x_m_s2 = acc_t.x;
+    r.accel_temp_err_y_m_s2 = acc_t.y;
+    r.accel_temp_err_z_m_s2 = acc_t.z;
+    r.gyro_temp_err_x_rad_s = gyr_t.x;
+    r.gyro_temp_err_y_rad_s = gyr_t.y;
+    r.gyro_temp_err_z_rad_s = gyr_t.z;
+}
+
+/// The IMU's output in the sample form `form`, from the true rates and the
+/// true increments of the interval (both given so that neither is recomputed
+/// from the other), and the IMU's own output record.
+#[inline]
+pub(crate) fn measure(
+    imu: &mut Imu,
+    form: SampleForm,
+    rates: (&V3, &V3),
+    increments: (&V3, &V3),
+    dt_s: f64,
+    pert: &SensorPerturbation,
+) -> (ImuSample, ImuOutput) {
+    let o = match form {
+        SampleForm::Increments => imu.step_increments(increments.0, increments.1, pert),
+        SampleForm::Rates => imu.step_rates(rates.0, rates.1, pert),
+    };
+    let s = ImuSample {
+        form,
+        gyro: o.gyro,
+        accel: o.accel,
+        dt_s,
+    };
+    (s, o)
+}
+
+/// Push the held-back first row (t = 0) if it is still pending.
+fn push_first(first: &mut Option<(f64, Row)>, out: &mut RunOutput) {
+    if let Some((t0, r0)) = first.take() {
+        out.push(t0, &r0.values());
     }
 }
 
@@ -368,10 +343,7 @@ fn wrap180(x: f64) -> f64 {
 
 fn flight_status(s: &FlightStatus) -> RunStatus {
     match *s {
-        FlightStatus::Diverged { t_s } => RunStatus::Diverged {
-            t_s,
-            reason: "flight dynamics left their domain".into(),
-        },
+        FlightStatus::Diverged(d) => RunStatus::Diverged(d),
         other => RunStatus::FlightEnded {
             kind: other.name().to_string(),
             t_s: other.t_s().unwrap_or(f64::NAN),

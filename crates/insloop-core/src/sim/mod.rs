@@ -1,12 +1,15 @@
 //! The closed loop: truth dynamics → ideal IMU → sensor errors (+ temperature)
-//! → compensation → SINS → autopilot → actuators → truth dynamics.
+//! → navigator (compensation → SINS → aiding) → autopilot → actuators → truth
+//! dynamics; the channel registry and the recorder's row.
 
+pub mod channels;
 pub mod dispersion;
 pub mod engine;
 pub mod output;
 pub mod scenario;
 pub mod stats;
 
-pub use engine::{run, Sim, CHANNELS};
+pub use channels::{Channel, Group, Row, CHANNELS};
+pub use engine::{run, Sim};
 pub use output::{RunOutput, RunStatus};
 pub use scenario::{NavSource, Scenario};

@@ -1,5 +1,7 @@
 //! What one run produces: named channels at the output rate, and how it ended.
 
+use crate::nav::Divergence;
+
 /// How a run ended. A result, never a panic: the channels hold everything
 /// recorded up to `t_s`.
 #[derive(Clone, Debug, PartialEq)]
@@ -11,10 +13,7 @@ pub enum RunStatus {
         t_s: f64,
     },
     /// The SINS or the truth left its domain (NaN, runaway).
-    Diverged {
-        t_s: f64,
-        reason: String,
-    },
+    Diverged(Divergence),
 }
 
 impl RunStatus {
@@ -27,14 +26,22 @@ impl RunStatus {
         match self {
             Self::Ok => "ok",
             Self::FlightEnded { kind, .. } => kind,
-            Self::Diverged { .. } => "diverged",
+            Self::Diverged(_) => "diverged",
+        }
+    }
+    /// When the run ended early (None for a complete run).
+    pub fn t_s(&self) -> Option<f64> {
+        match self {
+            Self::Ok => None,
+            Self::FlightEnded { t_s, .. } => Some(*t_s),
+            Self::Diverged(d) => Some(d.t_s),
         }
     }
     pub fn describe(&self) -> String {
         match self {
             Self::Ok => "ok".into(),
             Self::FlightEnded { kind, t_s } => format!("{kind} at t = {t_s:.2} s"),
-            Self::Diverged { t_s, reason } => format!("diverged at t = {t_s:.2} s: {reason}"),
+            Self::Diverged(d) => d.to_string(),
         }
     }
 }

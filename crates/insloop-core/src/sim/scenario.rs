@@ -150,6 +150,9 @@ pub struct Scenario {
     pub navigation: NavigationConfig,
     /// Per-run dispersions (`[dispersion]`), applied by [`Scenario::for_run`].
     pub dispersions: Vec<super::dispersion::Dispersion>,
+    /// The resolved nominal table the dispersions apply to, made once when
+    /// the file is read (None without dispersions).
+    nominal: Option<std::sync::Arc<toml::Table>>,
 }
 
 impl Scenario {
@@ -157,24 +160,40 @@ impl Scenario {
     /// error.
     pub fn from_toml(text: &str, source: &str) -> Result<Self> {
         let f: ScenarioFile = from_toml(text, source)?;
-        let sc = Self::build(f).map_err(|e| e.in_source(source))?;
+        Self::from_file(f, source)
+    }
+
+    /// Parse and validate a scenario given as a TOML table (no text round
+    /// trip); `source` prefixes every error.
+    pub fn from_table(table: toml::Table, source: &str) -> Result<Self> {
+        let f: ScenarioFile = from_toml_value(toml::Value::Table(table), source)
+            .map_err(|e| e.in_source(source))?;
+        Self::from_file(f, source)
+    }
+
+    fn from_file(f: ScenarioFile, source: &str) -> Result<Self> {
+        let mut sc = Self::build(f).map_err(|e| e.in_source(source))?;
         if !sc.dispersions.is_empty() {
             let resolved = sc.to_toml()?;
             super::dispersion::validate(&sc.dispersions, &resolved)
                 .map_err(|e| e.in_source(source))?;
+            sc.nominal = Some(std::sync::Arc::new(resolved));
         }
         Ok(sc)
     }
 
     /// The scenario of Monte Carlo run `run`: the dispersions drawn from
-    /// (seed, run) applied to the resolved nominal (a clone when there are none).
+    /// (seed, run) applied to the resolved nominal table made when the file
+    /// was read (a clone when there are none). The seed is this scenario's
+    /// (a Monte Carlo may have replaced the file's).
     pub fn for_run(&self, run: u64) -> Result<Self> {
-        if self.dispersions.is_empty() {
+        let Some(nominal) = &self.nominal else {
             return Ok(self.clone());
-        }
-        let t = super::dispersion::apply(&self.dispersions, &self.to_toml()?, self.seed, run)?;
+        };
+        let t = super::dispersion::apply(&self.dispersions, nominal, self.seed, run)?;
         let f: ScenarioFile = from_toml_value(toml::Value::Table(t), "")?;
         let mut sc = Self::build(f).map_err(|e| e.in_source(&format!("run {run} (dispersed)")))?;
+        sc.seed = self.seed;
         sc.dispersions = Vec::new();
         Ok(sc)
     }
@@ -237,8 +256,6 @@ impl Scenario {
         let mut flight: FlightConfig = from_toml_value(toml::Value::Table(f.flight), "flight")?;
         flight.dt_s = 1.0 / r.imu_hz;
         flight.control_divisor = r.control_divisor;
-        flight.seed = f.seed;
-        flight.run = 0;
         flight.validate()?;
 
         let imu_preset = match f.imu.get("preset") {
@@ -296,6 +313,7 @@ impl Scenario {
             ins: f.ins,
             navigation: f.navigation,
             dispersions,
+            nominal: None,
         })
     }
 
@@ -328,7 +346,7 @@ impl Scenario {
             toml::Value::try_from(self.rates).map_err(err)?,
         );
         let mut flight = toml::Table::try_from(&self.flight).map_err(err)?;
-        for k in ["dt_s", "seed", "run", "control_divisor"] {
+        for k in ["dt_s", "control_divisor"] {
             flight.remove(k);
         }
         t.insert("flight".into(), flight.into());

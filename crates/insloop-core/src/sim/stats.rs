@@ -9,32 +9,11 @@
 //! The same definitions as `insloop.thermal.thesis_table` (its default for a
 //! pair of single runs is the same with `systematic="non_thermal"`).
 
+use super::channels::STAT_CHANNELS;
 use super::output::RunOutput;
 
 const SENSORS: [(&str, &str); 2] = [("accel", "m_s2"), ("gyro", "rad_s")];
 const AXES: [&str; 3] = ["x", "y", "z"];
-
-/// Names of the statistics channels, in the order they are appended.
-pub const NAMES: [&str; 18] = [
-    "stat_accel_mo_x_m_s2",
-    "stat_accel_mo_y_m_s2",
-    "stat_accel_mo_z_m_s2",
-    "stat_accel_post_x_m_s2",
-    "stat_accel_post_y_m_s2",
-    "stat_accel_post_z_m_s2",
-    "stat_accel_sigma_x_m_s2",
-    "stat_accel_sigma_y_m_s2",
-    "stat_accel_sigma_z_m_s2",
-    "stat_gyro_mo_x_rad_s",
-    "stat_gyro_mo_y_rad_s",
-    "stat_gyro_mo_z_rad_s",
-    "stat_gyro_post_x_rad_s",
-    "stat_gyro_post_y_rad_s",
-    "stat_gyro_post_z_rad_s",
-    "stat_gyro_sigma_x_rad_s",
-    "stat_gyro_sigma_y_rad_s",
-    "stat_gyro_sigma_z_rad_s",
-];
 
 fn mean(x: &[f64]) -> f64 {
     x.iter().sum::<f64>() / x.len() as f64
@@ -44,7 +23,7 @@ fn mean(x: &[f64]) -> f64 {
 /// channels; values are NaN where the record is too short (< 2 one-second bins).
 pub fn append(out: &mut RunOutput, per_s: usize) {
     let n = out.len();
-    let mut vals = Vec::with_capacity(NAMES.len());
+    let mut vals = Vec::with_capacity(STAT_CHANNELS.len());
     for (s, u) in SENSORS {
         let mut block = [[f64::NAN; 3]; 3];
         for (i, ax) in AXES.iter().enumerate() {
@@ -75,8 +54,8 @@ pub fn append(out: &mut RunOutput, per_s: usize) {
             vals.extend_from_slice(&row);
         }
     }
-    for (name, v) in NAMES.iter().zip(vals) {
-        out.names.push(name);
+    for (ch, v) in STAT_CHANNELS.iter().zip(vals) {
+        out.names.push(ch.name);
         out.data.push(vec![v; n]);
     }
 }

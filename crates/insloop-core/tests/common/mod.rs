@@ -4,7 +4,8 @@
 pub mod thermal;
 
 use insloop_core::earth::Earth;
-use insloop_core::ins::{nav_error, Algorithm, Ins, NavError, VerticalChannel};
+use insloop_core::ins::{Algorithm, Ins, VerticalChannel};
+use insloop_core::nav::{nav_error, NavError};
 use insloop_core::trajectory::{IdealImuData, Trajectory, TrajectorySpec};
 
 pub fn generate(toml: &str, rate_hz: f64) -> IdealImuData {

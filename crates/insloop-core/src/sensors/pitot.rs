@@ -1,6 +1,8 @@
 //! Air-data (pitot-static) airspeed sensor: true airspeed plus a constant bias
-//! and white Gaussian noise, from the stream `airdata.airspeed`.
+//! and white Gaussian noise, from the stream `airdata.airspeed`; one reading
+//! every step, no latency.
 
+use super::SensorTruth;
 use crate::error::{Error, Result};
 use crate::rng::{self, StreamRng};
 use rand_distr::{Distribution, StandardNormal};
@@ -37,18 +39,35 @@ impl AirDataConfig {
 pub struct Pitot {
     cfg: AirDataConfig,
     rng: StreamRng,
+    last_m_s: f64,
 }
 
 impl Pitot {
-    pub fn new(cfg: &AirDataConfig, seed: u64, run: u64) -> Self {
+    /// `initial_m_s`: the reading at t = 0 (the trimmed airspeed: the sensor
+    /// has not sampled yet).
+    pub fn new(cfg: &AirDataConfig, initial_m_s: f64, seed: u64, run: u64) -> Self {
         Self {
             cfg: *cfg,
             rng: rng::stream(seed, run, "airdata.airspeed"),
+            last_m_s: initial_m_s,
         }
     }
 
+    /// The latest reading, m/s.
     #[inline]
-    pub fn step(&mut self, true_airspeed_m_s: f64) -> f64 {
+    pub fn last_m_s(&self) -> f64 {
+        self.last_m_s
+    }
+
+    /// One reading of the true airspeed at the end of the step.
+    #[inline]
+    pub fn step(&mut self, truth: &SensorTruth) -> f64 {
+        self.last_m_s = self.read(truth.airspeed_m_s);
+        self.last_m_s
+    }
+
+    #[inline]
+    fn read(&mut self, true_airspeed_m_s: f64) -> f64 {
         let n = if self.cfg.noise_m_s > 0.0 {
             let x: f64 = StandardNormal.sample(&mut self.rng);
             self.cfg.noise_m_s * x

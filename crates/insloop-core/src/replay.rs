@@ -1,14 +1,20 @@
-//! Replay: run the SINS over a recorded IMU log.
+//! Replay: run the navigator (SINS) over a recorded IMU log, with the same
+//! three verbs as the closed loop: propagate each sample, aid with the
+//! vertical reference when there is one.
 //!
 //! Rates: rows k = 0..N are samples at t_k, with t_0 the initial-state time;
 //! interval k uses rows k−1 and k. Increments: row k covers (t_{k−1}, t_k] with
 //! t_{−1} the initial-state time. Either way the output holds the initial state
 //! followed by the state at the end of every interval, decimated by `every`.
 
-use super::{Algorithm, Ins, NavState, VerticalChannel, VerticalRef};
 use crate::attitude::V3;
 use crate::earth::Earth;
 use crate::error::{Error, Result};
+use crate::ins::{Algorithm, Ins, SampleForm, VerticalChannel, VerticalRef};
+use crate::nav::{runaway, Divergence, NavState};
+use crate::navigator::{ImuSample, Navigator};
+use crate::sensors::{HeightMeasurement, Measurements};
+use crate::thermal::Compensator;
 
 /// Recorded IMU data, FRD body axes.
 #[derive(Clone, Copy, Debug)]
@@ -55,28 +61,8 @@ pub struct ReplayOptions {
 pub struct ReplayOutput {
     pub t_s: Vec<f64>,
     pub states: Vec<NavState>,
-    /// `Some((t_s, reason))`: stepping stopped at t_s; the states up to the
-    /// last finite one are kept.
-    pub diverged: Option<(f64, String)>,
-}
-
-/// A state no navigation solution can be in: not finite, or running away.
-/// Bounds: 10⁴ km of height and 100 km/s are far beyond anything that flies.
-#[inline]
-pub fn runaway(s: &NavState) -> Option<&'static str> {
-    let finite = s.lat.is_finite()
-        && s.lon.is_finite()
-        && s.alt_m.is_finite()
-        && s.v_n.iter().all(|x| x.is_finite())
-        && s.c_nb.iter().all(|x| x.is_finite());
-    if !finite {
-        Some("the navigation state is not finite")
-    } else if s.alt_m.abs() > 1e7 || s.v_n.norm() > 1e5 || s.lat.abs() > std::f64::consts::FRAC_PI_2
-    {
-        Some("the navigation solution ran away (|h| > 10⁴ km, |v| > 100 km/s or |φ| > 90°)")
-    } else {
-        None
-    }
+    /// Stepping stopped here; the states up to the last finite one are kept.
+    pub diverged: Option<Divergence>,
 }
 
 /// Run the SINS over `log` whose row times are `t_s`. `vref`, if given, holds
@@ -144,7 +130,12 @@ pub fn replay(
         }
     }
 
-    let mut ins = Ins::new(earth, init, opt.algorithm, opt.vertical);
+    let ins = Ins::new(earth, init, opt.algorithm, opt.vertical);
+    let (form, rates0) = match log {
+        ImuLog::Rates { gyro, accel } => (SampleForm::Rates, (gyro[0], accel[0])),
+        ImuLog::Increments { .. } => (SampleForm::Increments, (V3::zeros(), V3::zeros())),
+    };
+    let mut nav = Navigator::new(ins, Compensator::disabled(), rates0, f64::NAN);
     let cap = n / opt.every + 2;
     let mut out = ReplayOutput {
         t_s: Vec::with_capacity(cap),
@@ -156,24 +147,34 @@ pub fn replay(
     let mut t_prev = t_init;
     for k in first..n {
         let dt = t_s[k] - t_prev;
+        let (gyro, accel) = log.rows(k);
+        nav.propagate(
+            &ImuSample {
+                form,
+                gyro: *gyro,
+                accel: *accel,
+                dt_s: dt,
+            },
+            f64::NAN,
+        );
         if let Some(r) = vref {
-            ins.set_vertical_ref(r[k]);
-        }
-        match log {
-            ImuLog::Rates { gyro, accel } => {
-                ins.step_rates(&gyro[k - 1], &accel[k - 1], &gyro[k], &accel[k], dt)
-            }
-            ImuLog::Increments { dtheta, dv } => ins.step_increments(&dtheta[k], &dv[k], dt),
+            nav.aid(&Measurements {
+                height: Some(HeightMeasurement {
+                    alt_m: r[k].alt_m,
+                    v_up_m_s: r[k].v_up_m_s,
+                }),
+                ..Measurements::default()
+            });
         }
         t_prev = t_s[k];
-        if let Some(reason) = runaway(ins.state()) {
-            out.diverged = Some((t_s[k], reason.to_string()));
+        if let Some(reason) = runaway(nav.state()) {
+            out.diverged = Some(Divergence { t_s: t_s[k], reason });
             return Ok(out);
         }
         let step = k + 1 - first;
         if step % opt.every == 0 || k + 1 == n {
             out.t_s.push(t_s[k]);
-            out.states.push(*ins.state());
+            out.states.push(*nav.state());
         }
     }
     Ok(out)
@@ -298,7 +299,8 @@ mod tests {
             dv: &dv,
         };
         let out = replay(Earth::krasovsky(), init(), 0.0, &t, log, None, opt()).unwrap();
-        let (t_div, why) = out.diverged.expect("diverged");
+        let d = out.diverged.expect("diverged");
+        let (t_div, why) = (d.t_s, d.reason);
         assert!((t_div - 0.7).abs() < 1e-12, "{t_div}");
         assert!(
             why.contains("ran away") || why.contains("not finite"),

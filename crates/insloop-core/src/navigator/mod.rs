@@ -1,0 +1,148 @@
+//! The navigator: everything between the IMU's output and what the autopilot
+//! reads — temperature compensation and the SINS (next: the error-state
+//! filter and its aiding). The loop (and a replay) calls it in three verbs:
+//!
+//! 1. [`Navigator::propagate`] with the IMU sample of the step (compensated
+//!    here with the temperature sensor's reading, then integrated by the SINS);
+//! 2. [`Navigator::aid`] with whatever measurements arrived this step;
+//! 3. [`Navigator::output`]: the navigation input the autopilot reads next.
+//!
+//! The INS algorithm is the SINS's business ([`crate::ins`]): the loop only
+//! asks which sample form it integrates ([`Navigator::sample_form`]).
+
+use crate::attitude::V3;
+use crate::control::NavInput;
+use crate::imu::SensorPerturbation;
+use crate::ins::{Ins, SampleForm, VerticalRef};
+use crate::nav::NavState;
+use crate::sensors::Measurements;
+use crate::thermal::Compensator;
+
+/// One IMU output over the interval ending now: increments (Δθ rad, Δv m/s)
+/// or rates sampled at the interval's end (rad/s, m/s²), as
+/// [`Navigator::sample_form`] asked.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImuSample {
+    pub form: SampleForm,
+    pub gyro: V3,
+    pub accel: V3,
+    pub dt_s: f64,
+}
+
+/// Compensation + SINS (+ next: filter and aiding). A disabled compensator
+/// passes the IMU output through.
+#[derive(Clone, Debug)]
+pub struct Navigator {
+    ins: Ins,
+    comp: Compensator,
+    /// The previous compensated rate sample (rate-form algorithms integrate
+    /// between two samples).
+    prev_rates: (V3, V3),
+    /// The last compensated IMU output as rates (rad/s, m/s²).
+    rates: (V3, V3),
+    airspeed_m_s: f64,
+}
+
+impl Navigator {
+    /// `rates0`: the IMU's rates at t0 (gyro, accel), the first sample a
+    /// rate-form algorithm integrates from; `airspeed0_m_s`: the airspeed the
+    /// autopilot reads before the first measurement.
+    pub fn new(
+        ins: Ins,
+        comp: Compensator,
+        rates0: (V3, V3),
+        airspeed0_m_s: f64,
+    ) -> Self {
+        Self {
+            ins,
+            comp,
+            prev_rates: rates0,
+            rates: rates0,
+            airspeed_m_s: airspeed0_m_s,
+        }
+    }
+
+    /// The IMU sample form the SINS integrates.
+    #[inline]
+    pub fn sample_form(&self) -> SampleForm {
+        self.ins.algorithm.sample_form()
+    }
+
+    /// Compensate the sample with the temperature reading `temp_meas_c` (the
+    /// compensator sees only the sensor's reading, never the truth) and
+    /// advance the SINS over its interval.
+    #[inline]
+    pub fn propagate(&mut self, s: &ImuSample, temp_meas_c: f64) {
+        let (mut a, mut b) = (s.gyro, s.accel);
+        let dt = s.dt_s;
+        match s.form {
+            SampleForm::Increments => {
+                self.comp
+                    .apply_increments(temp_meas_c, dt, &mut a, &mut b);
+                self.ins.step_increments(&a, &b, dt);
+                self.rates = (a / dt, b / dt);
+            }
+            SampleForm::Rates => {
+                self.comp.apply_rates(temp_meas_c, &mut a, &mut b);
+                let (w0, f0) = self.prev_rates;
+                self.ins.step_rates(&w0, &f0, &a, &b, dt);
+                self.prev_rates = (a, b);
+                self.rates = (a, b);
+            }
+        }
+    }
+
+    /// Use the measurements that arrived this step: the height reference
+    /// holds a `fixed` vertical channel; the airspeed is passed on to the
+    /// autopilot.
+    #[inline]
+    pub fn aid(&mut self, m: &Measurements) {
+        if let Some(h) = m.height {
+            self.ins.hold_vertical(VerticalRef {
+                alt_m: h.alt_m,
+                v_up_m_s: h.v_up_m_s,
+            });
+        }
+        if let Some(v) = m.airspeed_m_s {
+            self.airspeed_m_s = v;
+        }
+    }
+
+    /// What the autopilot reads: the navigation solution, the compensated
+    /// gyro rates and the air-data airspeed.
+    #[inline]
+    pub fn output(&self) -> NavInput {
+        NavInput {
+            nav: *self.ins.state(),
+            omega_b: self.rates.0,
+            airspeed_m_s: self.airspeed_m_s,
+        }
+    }
+
+    /// The navigation solution.
+    #[inline]
+    pub fn state(&self) -> &NavState {
+        self.ins.state()
+    }
+
+    /// The last compensated IMU output as rates (gyro rad/s, accel m/s²):
+    /// what the SINS integrated.
+    #[inline]
+    pub fn rates(&self) -> (V3, V3) {
+        self.rates
+    }
+
+    /// The temperature-induced part of the sensor errors that reaches the
+    /// SINS (after compensation when it is on), as rates: (gyro, accel).
+    #[inline]
+    pub fn thermal_residual(
+        &mut self,
+        temp_meas_c: f64,
+        w_true: &V3,
+        f_true: &V3,
+        pert: &SensorPerturbation,
+    ) -> (V3, V3) {
+        self.comp
+            .thermal_residual(temp_meas_c, w_true, f_true, pert)
+    }
+}

@@ -1,0 +1,67 @@
+//! Aiding sensors: each turns the truth into an optional measurement at its
+//! own rate and latency, from its own random stream (`rng::stream(seed, run,
+//! name)`). The loop builds one [`SensorTruth`] per step, steps every sensor
+//! with it, and hands the [`Measurements`] that arrived to the navigator.
+//!
+//! - [`pitot`]: air-data airspeed, every step;
+//! - [`reference`]: the true height and climb rate (a perfect barometric
+//!   height), which the `fixed` vertical channel follows.
+
+pub mod pitot;
+pub mod reference;
+
+pub use pitot::{AirDataConfig, Pitot};
+pub use reference::HeightReference;
+
+use crate::attitude::V3;
+use crate::nav::NavState;
+
+/// What the aiding sensors see of the truth at the end of step k (t = k·Δt).
+#[derive(Clone, Copy, Debug)]
+pub struct SensorTruth {
+    pub t_s: f64,
+    /// Truth at the centre of mass.
+    pub nav: NavState,
+    /// Inertial body rate, rad/s (lever-arm velocity).
+    pub omega_ib_b: V3,
+    /// True airspeed, m/s.
+    pub airspeed_m_s: f64,
+    /// True air temperature at the true height, K.
+    pub air_temp_k: f64,
+    /// True IMU/board temperature, °C (the thermal model's).
+    pub board_temp_c: f64,
+}
+
+/// A height and climb rate measurement (height above the ellipsoid, m; up
+/// velocity, m/s).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HeightMeasurement {
+    pub alt_m: f64,
+    pub v_up_m_s: f64,
+}
+
+/// The measurements that arrived in one step (`None`: nothing from that
+/// sensor this step).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Measurements {
+    pub airspeed_m_s: Option<f64>,
+    pub height: Option<HeightMeasurement>,
+}
+
+/// The sensor suite of one run.
+#[derive(Clone, Debug)]
+pub struct Sensors {
+    pub pitot: Pitot,
+    pub height: HeightReference,
+}
+
+impl Sensors {
+    /// Every sensor's reading at the end of step `k`.
+    #[inline]
+    pub fn step(&mut self, _k: u64, truth: &SensorTruth) -> Measurements {
+        Measurements {
+            airspeed_m_s: Some(self.pitot.step(truth)),
+            height: Some(self.height.step(truth)),
+        }
+    }
+}
