@@ -165,3 +165,10 @@ class McAccumulator:
     def missing(self) -> list[tuple[int, int]]: ...
     def finish(self, percentiles: list[float]) -> dict[str, Any]:
         """Flat arrays: stats [c*n_t + k], percentiles [(i*n_hist + h)*n_t + k]."""
+
+# Closed loop (crates/insloop-py/src/sim.rs)
+def channels() -> list[dict[str, str]]:
+    """The channel registry: {"name", "unit", "long_name", "group"} in row order, then statistics."""
+
+def scenario_resolve(text: str, source: str = "scenario") -> str: ...
+def scenario_run(text: str, source: str = "scenario", run_index: int = 0) -> dict[str, Any]: ...

@@ -65,6 +65,11 @@ def error_metrics(res: Result) -> dict[str, tuple[float, float]]:
     return out
 
 
+def html_table(headers: list[str], rows: list[list[str]]) -> str:
+    """An HTML table of already formatted cells (escaped here)."""
+    return _table(headers, [[html.escape(c) for c in r] for r in rows])
+
+
 def _table(headers: list[str], rows: list[list[str]]) -> str:
     h = "".join(f"<th>{html.escape(c)}</th>" for c in headers)
     b = "".join("<tr>" + "".join(f"<td>{c}</td>" for c in r) + "</tr>" for r in rows)

@@ -168,7 +168,10 @@ pub fn replay(
         }
         t_prev = t_s[k];
         if let Some(reason) = runaway(nav.state()) {
-            out.diverged = Some(Divergence { t_s: t_s[k], reason });
+            out.diverged = Some(Divergence {
+                t_s: t_s[k],
+                reason,
+            });
             return Ok(out);
         }
         let step = k + 1 - first;

@@ -13,7 +13,13 @@ from ..thermal import thesis_table
 
 
 def run_and_report(
-    scs: list[Scenario], out: Path, title: str | None, report: bool, stream: TextIO
+    scs: list[Scenario],
+    out: Path,
+    title: str | None,
+    report: bool,
+    stream: TextIO,
+    extra_tables: list[tuple[str, str]] | None = None,
+    extra_notes: list[str] | None = None,
 ) -> int:
     results = {}
     for sc in tqdm(scs, desc="flying", unit="run", disable=len(scs) < 2 or None, file=stream):
@@ -32,7 +38,7 @@ def run_and_report(
             f"{m['err_up_m'][0]:>12.4g}{m['err_heading_deg'][0]:>19.4g}",
             file=stream,
         )
-    notes, extra = [], []
+    notes, extra = list(extra_notes or []), list(extra_tables or [])
     names = list(results)
     comp = [
         n
@@ -48,11 +54,9 @@ def run_and_report(
             ("err_heading_deg", "heading"),
         ):
             if key in ma and key in mb and mb[key][0] > 0:
-                notes.append(
-                    f"{what} error RMS: {names[0]} {ma[key][0]:.4g}, {names[1]} {mb[key][0]:.4g} — ratio {ma[key][0] / mb[key][0]:.2f}×"
-                )
-        for n in notes:
-            print(n, file=stream)
+                line = f"{what} error RMS: {names[0]} {ma[key][0]:.4g}, {names[1]} {mb[key][0]:.4g} — ratio {ma[key][0] / mb[key][0]:.2f}× (one pair)"
+                notes.append(line)
+                print(line, file=stream)
         if comp and len(comp) == 1:
             try:
                 # MO as the thesis reads it: the non-thermal systematic part

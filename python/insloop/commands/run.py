@@ -1,27 +1,38 @@
 """``insloop run``: the main job.
 
-With no scenario it runs the thesis comparison — ``thesis-no-tc`` and
-``thesis-tc``, the same wind-disturbed, SINS-fed flight without and with
-temperature compensation — and writes the HTML report; with a scenario (a
-built-in name or a TOML file) it runs that one.
+With no scenario it runs the thesis comparison — ``thesis-no-tc`` against
+``thesis-tc``, the same wind-disturbed flight without and with temperature
+compensation — as a paired Monte Carlo (``--runs`` pairs, common random
+numbers) in two settings, closed loop (SINS-fed autopilot) and same path
+(truth-fed guidance). It prints the median improvement ratios with their 90 %
+bootstrap confidence intervals, writes ``summary.json``, the NetCDF results of
+the first pair and the HTML report. With a scenario (a built-in name or a TOML
+file) it flies that one.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import sys
 from pathlib import Path
 
+from tqdm import tqdm
+
 from .. import scenarios
+from ..paired import SETTINGS, paired_comparison
+from ..report import html_table
 from ..sim import load_scenario
 from ._closed_loop import run_and_report
 
 THESIS = ["thesis-no-tc", "thesis-tc"]
+DEFAULT_PAIRS = 50
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
-        "run", help="run a scenario (default: the thesis comparison) and write a report"
+        "run", help="run a scenario (default: the paired thesis comparison) and write a report"
     )
     p.add_argument(
         "scenario",
@@ -30,6 +41,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("-o", "--out", default="out", help="output directory (default: out)")
     p.add_argument("--seed", type=int, help="override the scenario's seed")
+    p.add_argument(
+        "--runs",
+        type=int,
+        default=DEFAULT_PAIRS,
+        help=f"pairs of the default comparison (default {DEFAULT_PAIRS})",
+    )
+    p.add_argument(
+        "--threads", type=int, default=os.cpu_count() or 1, help="parallel flights (default: cores)"
+    )
+    p.add_argument("--duration-s", type=float, help="override the flight duration, s")
     p.add_argument("--no-report", action="store_true", help="write the NetCDF results only")
     p.set_defaults(func=main)
 
@@ -37,13 +58,74 @@ def register(sub: argparse._SubParsersAction) -> None:
 def main(args: argparse.Namespace) -> int:
     names = THESIS if args.scenario is None else [args.scenario]
     scs = [load_scenario(n) for n in names]
+    over: dict = {}
     if args.seed is not None:
-        scs = [s.with_overrides({"seed": args.seed}) for s in scs]
-    title = (
-        "insloop: SINS accuracy with and without temperature compensation"
-        if args.scenario is None
-        else None
+        over["seed"] = args.seed
+    if args.duration_s is not None:
+        over["duration_s"] = args.duration_s
+    if over:
+        scs = [s.with_overrides(over) for s in scs]
+    if args.scenario is not None:
+        return run_and_report(
+            scs, Path(args.out), title=None, report=not args.no_report, stream=sys.stdout
+        )
+    if args.runs < 1:
+        print("insloop: error: --runs must be ≥ 1", file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    n_jobs = 2 * len(SETTINGS) * args.runs
+    with tqdm(
+        total=n_jobs, desc="paired flights", unit="run", disable=None, file=sys.stderr
+    ) as bar:
+        paired = paired_comparison(
+            scs[0], scs[1], args.runs, threads=args.threads, progress=bar.update
+        )
+    headers = ["setting", "metric", "median ratio", "90 % CI", "pairs"]
+    rows = paired.table_rows()
+    print(
+        f"Paired comparison, {paired.runs} pairs (seed {paired.seed}, common random numbers): "
+        f"improvement ratio {paired.base} / {paired.treated} (> 1: compensation reduces the error)"
     )
-    return run_and_report(
-        scs, Path(args.out), title=title, report=not args.no_report, stream=sys.stdout
+    widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(headers)]
+    print("  ".join(h.ljust(w) for h, w in zip(headers, widths, strict=True)))
+    for r in rows:
+        print("  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)))
+    for key, text in SETTINGS.items():
+        print(f"  {key.replace('_', ' ')}: {text.split('(', 1)[1].rstrip(')')}")
+    for f in paired.failures:
+        print(
+            f"  failed: {f.setting} {f.experiment} run {f.run} (seed {f.seed}): {f.reason}",
+            file=sys.stderr,
+        )
+    summary = {
+        "kind": "paired_comparison",
+        "base": paired.base,
+        "treated": paired.treated,
+        "seed": paired.seed,
+        "pairs": paired.runs,
+        "settings": SETTINGS,
+        "figures": paired.figures(),
+        "thesis_table": paired.thesis_rows("closed_loop"),
+        "failures": [f.__dict__ for f in paired.failures],
+    }
+    (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n", encoding="utf-8")
+    print(f"summary: {out / 'summary.json'}")
+    table = html_table(headers, rows)
+    notes = [f"{k.replace('_', ' ')}: {v}" for k, v in SETTINGS.items()]
+    code = run_and_report(
+        scs,
+        out,
+        title="insloop: SINS accuracy with and without temperature compensation",
+        report=not args.no_report,
+        stream=sys.stdout,
+        extra_tables=[
+            (
+                f"Paired comparison: {paired.runs} pairs, median improvement ratio "
+                f"{paired.base} / {paired.treated} with 90 % bootstrap CI",
+                table,
+            )
+        ],
+        extra_notes=notes,
     )
+    return 1 if paired.failures else code

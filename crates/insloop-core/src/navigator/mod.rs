@@ -47,12 +47,7 @@ impl Navigator {
     /// `rates0`: the IMU's rates at t0 (gyro, accel), the first sample a
     /// rate-form algorithm integrates from; `airspeed0_m_s`: the airspeed the
     /// autopilot reads before the first measurement.
-    pub fn new(
-        ins: Ins,
-        comp: Compensator,
-        rates0: (V3, V3),
-        airspeed0_m_s: f64,
-    ) -> Self {
+    pub fn new(ins: Ins, comp: Compensator, rates0: (V3, V3), airspeed0_m_s: f64) -> Self {
         Self {
             ins,
             comp,
@@ -77,8 +72,7 @@ impl Navigator {
         let dt = s.dt_s;
         match s.form {
             SampleForm::Increments => {
-                self.comp
-                    .apply_increments(temp_meas_c, dt, &mut a, &mut b);
+                self.comp.apply_increments(temp_meas_c, dt, &mut a, &mut b);
                 self.ins.step_increments(&a, &b, dt);
                 self.rates = (a / dt, b / dt);
             }

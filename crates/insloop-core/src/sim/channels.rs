@@ -164,24 +164,96 @@ pub const STAT_CHANNELS: &[Channel] = &{
     const A: &str = "m/s^2";
     const G: &str = "rad/s";
     [
-        ch("stat_accel_mo_x_m_s2", A, "accelerometer MO (mean of the non-thermal error), body x"),
-        ch("stat_accel_mo_y_m_s2", A, "accelerometer MO (mean of the non-thermal error), body y"),
-        ch("stat_accel_mo_z_m_s2", A, "accelerometer MO (mean of the non-thermal error), body z"),
-        ch("stat_accel_post_x_m_s2", A, "accelerometer POST (range of the temperature-induced error), body x"),
-        ch("stat_accel_post_y_m_s2", A, "accelerometer POST (range of the temperature-induced error), body y"),
-        ch("stat_accel_post_z_m_s2", A, "accelerometer POST (range of the temperature-induced error), body z"),
-        ch("stat_accel_sigma_x_m_s2", A, "accelerometer SIGMA (std of 1-s means of the error), body x"),
-        ch("stat_accel_sigma_y_m_s2", A, "accelerometer SIGMA (std of 1-s means of the error), body y"),
-        ch("stat_accel_sigma_z_m_s2", A, "accelerometer SIGMA (std of 1-s means of the error), body z"),
-        ch("stat_gyro_mo_x_rad_s", G, "gyro MO (mean of the non-thermal error), body x"),
-        ch("stat_gyro_mo_y_rad_s", G, "gyro MO (mean of the non-thermal error), body y"),
-        ch("stat_gyro_mo_z_rad_s", G, "gyro MO (mean of the non-thermal error), body z"),
-        ch("stat_gyro_post_x_rad_s", G, "gyro POST (range of the temperature-induced error), body x"),
-        ch("stat_gyro_post_y_rad_s", G, "gyro POST (range of the temperature-induced error), body y"),
-        ch("stat_gyro_post_z_rad_s", G, "gyro POST (range of the temperature-induced error), body z"),
-        ch("stat_gyro_sigma_x_rad_s", G, "gyro SIGMA (std of 1-s means of the error), body x"),
-        ch("stat_gyro_sigma_y_rad_s", G, "gyro SIGMA (std of 1-s means of the error), body y"),
-        ch("stat_gyro_sigma_z_rad_s", G, "gyro SIGMA (std of 1-s means of the error), body z"),
+        ch(
+            "stat_accel_mo_x_m_s2",
+            A,
+            "accelerometer MO (mean of the non-thermal error), body x",
+        ),
+        ch(
+            "stat_accel_mo_y_m_s2",
+            A,
+            "accelerometer MO (mean of the non-thermal error), body y",
+        ),
+        ch(
+            "stat_accel_mo_z_m_s2",
+            A,
+            "accelerometer MO (mean of the non-thermal error), body z",
+        ),
+        ch(
+            "stat_accel_post_x_m_s2",
+            A,
+            "accelerometer POST (range of the temperature-induced error), body x",
+        ),
+        ch(
+            "stat_accel_post_y_m_s2",
+            A,
+            "accelerometer POST (range of the temperature-induced error), body y",
+        ),
+        ch(
+            "stat_accel_post_z_m_s2",
+            A,
+            "accelerometer POST (range of the temperature-induced error), body z",
+        ),
+        ch(
+            "stat_accel_sigma_x_m_s2",
+            A,
+            "accelerometer SIGMA (std of 1-s means of the error), body x",
+        ),
+        ch(
+            "stat_accel_sigma_y_m_s2",
+            A,
+            "accelerometer SIGMA (std of 1-s means of the error), body y",
+        ),
+        ch(
+            "stat_accel_sigma_z_m_s2",
+            A,
+            "accelerometer SIGMA (std of 1-s means of the error), body z",
+        ),
+        ch(
+            "stat_gyro_mo_x_rad_s",
+            G,
+            "gyro MO (mean of the non-thermal error), body x",
+        ),
+        ch(
+            "stat_gyro_mo_y_rad_s",
+            G,
+            "gyro MO (mean of the non-thermal error), body y",
+        ),
+        ch(
+            "stat_gyro_mo_z_rad_s",
+            G,
+            "gyro MO (mean of the non-thermal error), body z",
+        ),
+        ch(
+            "stat_gyro_post_x_rad_s",
+            G,
+            "gyro POST (range of the temperature-induced error), body x",
+        ),
+        ch(
+            "stat_gyro_post_y_rad_s",
+            G,
+            "gyro POST (range of the temperature-induced error), body y",
+        ),
+        ch(
+            "stat_gyro_post_z_rad_s",
+            G,
+            "gyro POST (range of the temperature-induced error), body z",
+        ),
+        ch(
+            "stat_gyro_sigma_x_rad_s",
+            G,
+            "gyro SIGMA (std of 1-s means of the error), body x",
+        ),
+        ch(
+            "stat_gyro_sigma_y_rad_s",
+            G,
+            "gyro SIGMA (std of 1-s means of the error), body y",
+        ),
+        ch(
+            "stat_gyro_sigma_z_rad_s",
+            G,
+            "gyro SIGMA (std of 1-s means of the error), body z",
+        ),
     ]
 };
 
@@ -241,7 +313,10 @@ mod tests {
         let mut r = Row::default();
         r.true_lat_deg = 0.0;
         r.airspeed_meas_m_s = (CHANNELS.len() - 1) as f64;
-        r.err_east_m = CHANNELS.iter().position(|c| c.name == "err_east_m").unwrap() as f64;
+        r.err_east_m = CHANNELS
+            .iter()
+            .position(|c| c.name == "err_east_m")
+            .unwrap() as f64;
         let v = r.values();
         assert_eq!(v[CHANNELS.len() - 1], r.airspeed_meas_m_s);
         assert_eq!(v[r.err_east_m as usize], r.err_east_m);

@@ -174,7 +174,9 @@ impl Sim {
         let dt = self.dt;
         let (w_true, f_true) = (dth / dt, dv / dt);
         let (w, f) = self.navigator.rates();
-        let (gt, at) = self.navigator.thermal_residual(t_meas, &w_true, &f_true, pert);
+        let (gt, at) = self
+            .navigator
+            .thermal_residual(t_meas, &w_true, &f_true, pert);
         let s = &mut self.sums;
         s.n += 1;
         s.gyro += w - w_true;

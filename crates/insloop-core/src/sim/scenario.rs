@@ -166,8 +166,8 @@ impl Scenario {
     /// Parse and validate a scenario given as a TOML table (no text round
     /// trip); `source` prefixes every error.
     pub fn from_table(table: toml::Table, source: &str) -> Result<Self> {
-        let f: ScenarioFile = from_toml_value(toml::Value::Table(table), source)
-            .map_err(|e| e.in_source(source))?;
+        let f: ScenarioFile =
+            from_toml_value(toml::Value::Table(table), source).map_err(|e| e.in_source(source))?;
         Self::from_file(f, source)
     }
 
