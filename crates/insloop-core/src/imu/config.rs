@@ -1,5 +1,6 @@
-//! IMU configuration: the serde schema (units in every key), validation with
-//! errors naming the key, and conversion to SI parameters.
+//! IMU configuration: the serde schema (units in every key) and its one
+//! validation, [`ImuConfig::params`], with errors naming the key, into the SI
+//! parameters [`ImuParams`] that [`super::Imu::new`] takes.
 //!
 //! A value that may differ per axis is an [`Axes`]: a scalar (same on every
 //! axis) or an array (`[x, y, z]`; six entries for the non-orthogonality terms
@@ -16,7 +17,7 @@ use std::f64::consts::PI;
 use std::fmt;
 
 use crate::error::{Error, Result};
-use crate::scenario::{from_toml_value, join_key as join};
+use crate::scenario::join_key as join;
 
 /// Standard gravity, m/s² (CGPM 1901), the unit of g, mg and µg in the keys.
 pub const G0: f64 = 9.80665;
@@ -407,31 +408,68 @@ fn positive<const N: usize>(v: [f64; N], key: &str) -> Result<[f64; N]> {
     Ok(v)
 }
 
+/// One key of a triad table: its value as written, the factor to SI and
+/// its name (for errors).
+#[derive(Clone, Copy)]
+struct Term<'a> {
+    value: &'a Axes,
+    to_si: f64,
+    key: &'a str,
+}
+
+/// A key whose value is used as written (already SI or dimensionless).
+#[derive(Clone, Copy)]
+struct Key<'a> {
+    value: &'a Axes,
+    key: &'a str,
+}
+
+impl<'a> Term<'a> {
+    fn new(value: &'a Axes, to_si: f64, key: &'a str) -> Self {
+        Self { value, to_si, key }
+    }
+}
+
+impl<'a> Key<'a> {
+    fn new(value: &'a Axes, key: &'a str) -> Self {
+        Self { value, key }
+    }
+}
+
 /// Raw (unconverted) fields shared by both triads, with the per-triad unit
-/// factors, so that one function validates and converts either triad.
+/// factors, so that one function validates and converts either triad. The
+/// `*_alias` entries are the MATLAB-named SI alternatives.
 struct Raw<'a> {
     p: &'a str,
-    bias: (&'a Axes, f64, &'a str),
+    bias: Term<'a>,
     bias_alias: Option<&'a Axes>,
-    turn_on: (&'a Axes, f64, &'a str),
-    white: [(&'a Axes, f64, &'a str); 2],
+    turn_on: Term<'a>,
+    /// White noise as a random-walk figure (ARW / VRW)…
+    white_rw: Term<'a>,
+    /// … or as a noise density.
+    white_density: Term<'a>,
     white_alias: Option<&'a Axes>,
-    bi: (&'a Axes, f64, &'a str),
-    bi_alias: Option<&'a Axes>,
-    bi_tau: &'a Axes,
-    gm: (&'a Axes, f64, &'a str),
+    bias_instability: Term<'a>,
+    bias_instability_alias: Option<&'a Axes>,
+    bias_instability_tau: &'a Axes,
+    gm_sigma: Term<'a>,
     gm_tau: &'a Axes,
-    rw: (&'a Axes, f64, &'a str),
-    rw_alias: Option<&'a Axes>,
+    random_walk: Term<'a>,
+    random_walk_alias: Option<&'a Axes>,
     scale: &'a Axes,
     scale_sigma: &'a Axes,
     cross: &'a Axes,
     mis: &'a Axes,
     mis_sigma: &'a Axes,
-    ar1: [(&'a Axes, &'a str); 4],
+    /// The seed's AR(1) as (C, d) or as (σ, f).
+    ar1_c: Key<'a>,
+    ar1_d: Key<'a>,
+    ar1_sigma: Key<'a>,
+    ar1_f: Key<'a>,
     g_sens: Option<&'a Axes>,
-    lsb: [(&'a Axes, &'a str); 2],
-    range: (&'a Axes, f64, &'a str),
+    lsb_rate: Key<'a>,
+    lsb_increment: Key<'a>,
+    range: Term<'a>,
 }
 
 impl Raw<'_> {
@@ -456,43 +494,44 @@ impl Raw<'_> {
             }
         };
         for (a, n) in [
-            (Some(self.turn_on.0), self.turn_on.2),
-            (Some(self.white[0].0), self.white[0].2),
-            (Some(self.white[1].0), self.white[1].2),
+            (Some(self.turn_on.value), self.turn_on.key),
+            (Some(self.white_rw.value), self.white_rw.key),
+            (Some(self.white_density.value), self.white_density.key),
             (self.white_alias, "NoiseDensity"),
-            (Some(self.bi.0), self.bi.2),
-            (self.bi_alias, "BiasInstability"),
-            (Some(self.gm.0), self.gm.2),
-            (Some(self.rw.0), self.rw.2),
-            (self.rw_alias, "RandomWalk"),
-            (Some(self.range.0), self.range.2),
+            (Some(self.bias_instability.value), self.bias_instability.key),
+            (self.bias_instability_alias, "BiasInstability"),
+            (Some(self.gm_sigma.value), self.gm_sigma.key),
+            (Some(self.random_walk.value), self.random_walk.key),
+            (self.random_walk_alias, "RandomWalk"),
+            (Some(self.range.value), self.range.key),
             (Some(self.scale_sigma), "scale_factor_sigma_ppm"),
             (Some(self.mis_sigma), "misalignment_sigma_mrad"),
         ] {
             raw_nonneg(a, n)?;
         }
-        let scaled = |(a, f, n): (&Axes, f64, &str)| -> Result<[f64; 3]> {
-            Ok(a.get::<3>(&k(n))?.map(|x| x * f))
+        let scaled = |t: Term<'_>| -> Result<[f64; 3]> {
+            Ok(t.value.get::<3>(&k(t.key))?.map(|x| x * t.to_si))
         };
+        let as_written = |t: Key<'_>| t.value.get::<3>(&k(t.key));
         let bias = one_of::<3>(
-            self.bias.0,
-            self.bias.1,
-            &k(self.bias.2),
+            self.bias.value,
+            self.bias.to_si,
+            &k(self.bias.key),
             self.bias_alias,
             1.0,
             &k("ConstantBias"),
         )?;
-        let turn_on_sigma = non_negative(scaled(self.turn_on)?, &k(self.turn_on.2))?;
+        let turn_on_sigma = non_negative(scaled(self.turn_on)?, &k(self.turn_on.key))?;
         // White noise: ARW/VRW, noise density or the MATLAB alias — one of them.
-        let w0 = non_negative(scaled(self.white[0])?, &k(self.white[0].2))?;
-        let w1 = non_negative(scaled(self.white[1])?, &k(self.white[1].2))?;
-        if !self.white[0].0.is_zero() && !self.white[1].0.is_zero() {
+        let w0 = non_negative(scaled(self.white_rw)?, &k(self.white_rw.key))?;
+        let w1 = non_negative(scaled(self.white_density)?, &k(self.white_density.key))?;
+        if !self.white_rw.value.is_zero() && !self.white_density.value.is_zero() {
             return Err(Error::config(
-                k(self.white[1].2),
+                k(self.white_density.key),
                 format!(
                     "give either {} or {}, not both",
-                    k(self.white[0].2),
-                    k(self.white[1].2)
+                    k(self.white_rw.key),
+                    k(self.white_density.key)
                 ),
             ));
         }
@@ -501,7 +540,7 @@ impl Raw<'_> {
             one_of::<3>(
                 &Axes::Many(w01.to_vec()),
                 1.0,
-                &k(self.white[0].2),
+                &k(self.white_rw.key),
                 self.white_alias,
                 1.0,
                 &k("NoiseDensity"),
@@ -510,69 +549,61 @@ impl Raw<'_> {
         )?;
         let bias_instability = non_negative(
             one_of::<3>(
-                self.bi.0,
-                self.bi.1,
-                &k(self.bi.2),
-                self.bi_alias,
+                self.bias_instability.value,
+                self.bias_instability.to_si,
+                &k(self.bias_instability.key),
+                self.bias_instability_alias,
                 1.0,
                 &k("BiasInstability"),
             )?,
-            &k(self.bi.2),
+            &k(self.bias_instability.key),
         )?;
         let bias_instability_tau = positive(
-            self.bi_tau.get::<3>(&k("bias_instability_tau_s"))?,
+            self.bias_instability_tau
+                .get::<3>(&k("bias_instability_tau_s"))?,
             &k("bias_instability_tau_s"),
         )?;
-        let gm_sigma = non_negative(scaled(self.gm)?, &k(self.gm.2))?;
+        let gm_sigma = non_negative(scaled(self.gm_sigma)?, &k(self.gm_sigma.key))?;
         let gm_tau = positive(self.gm_tau.get::<3>(&k("gm_tau_s"))?, &k("gm_tau_s"))?;
         let random_walk = non_negative(
             one_of::<3>(
-                self.rw.0,
-                self.rw.1,
-                &k(self.rw.2),
-                self.rw_alias,
+                self.random_walk.value,
+                self.random_walk.to_si,
+                &k(self.random_walk.key),
+                self.random_walk_alias,
                 1.0,
                 &k("RandomWalk"),
             )?,
-            &k(self.rw.2),
+            &k(self.random_walk.key),
         )?;
-        let ar1_c = non_negative(
-            self.ar1[0].0.get::<3>(&k(self.ar1[0].1))?,
-            &k(self.ar1[0].1),
-        )?;
-        let ar1_d = self.ar1[1].0.get::<3>(&k(self.ar1[1].1))?;
+        let ar1_c = non_negative(as_written(self.ar1_c)?, &k(self.ar1_c.key))?;
+        let ar1_d = as_written(self.ar1_d)?;
         if let Some(d) = ar1_d.iter().find(|d| !(0.0..1.0).contains(*d)) {
             return Err(Error::config(
-                k(self.ar1[1].1),
+                k(self.ar1_d.key),
                 format!("must be in [0, 1), got {d}"),
             ));
         }
-        let ar1_sigma = non_negative(
-            self.ar1[2].0.get::<3>(&k(self.ar1[2].1))?,
-            &k(self.ar1[2].1),
-        )?;
-        let ar1_f_hz = non_negative(
-            self.ar1[3].0.get::<3>(&k(self.ar1[3].1))?,
-            &k(self.ar1[3].1),
-        )?;
-        if !self.ar1[0].0.is_zero() && !self.ar1[2].0.is_zero() {
+        let ar1_sigma = non_negative(as_written(self.ar1_sigma)?, &k(self.ar1_sigma.key))?;
+        let ar1_f_hz = non_negative(as_written(self.ar1_f)?, &k(self.ar1_f.key))?;
+        if !self.ar1_c.value.is_zero() && !self.ar1_sigma.value.is_zero() {
             return Err(Error::config(
-                k(self.ar1[2].1),
+                k(self.ar1_sigma.key),
                 format!(
                     "give the AR(1) noise either as ({}, {}) or as ({}, {}), not both",
-                    k(self.ar1[0].1),
-                    k(self.ar1[1].1),
-                    k(self.ar1[2].1),
-                    k(self.ar1[3].1)
+                    k(self.ar1_c.key),
+                    k(self.ar1_d.key),
+                    k(self.ar1_sigma.key),
+                    k(self.ar1_f.key)
                 ),
             ));
         }
         if let Some(i) = (0..3).find(|&i| ar1_sigma[i] > 0.0 && ar1_f_hz[i] <= 0.0) {
             return Err(Error::config(
-                k(self.ar1[3].1),
+                k(self.ar1_f.key),
                 format!(
                     "must be > 0 when {} is set (f = 0 gives d = 1), got {}",
-                    k(self.ar1[2].1),
+                    k(self.ar1_sigma.key),
                     ar1_f_hz[i]
                 ),
             ));
@@ -583,15 +614,10 @@ impl Raw<'_> {
                 .map(|x| x * DEG_H / G0),
             None => [0.0; 3],
         };
-        let lsb_rate = non_negative(
-            self.lsb[0].0.get::<3>(&k(self.lsb[0].1))?,
-            &k(self.lsb[0].1),
-        )?;
-        let lsb_increment = non_negative(
-            self.lsb[1].0.get::<3>(&k(self.lsb[1].1))?,
-            &k(self.lsb[1].1),
-        )?;
-        let range = non_negative(scaled(self.range)?, &k(self.range.2))?;
+        let lsb_rate = non_negative(as_written(self.lsb_rate)?, &k(self.lsb_rate.key))?;
+        let lsb_increment =
+            non_negative(as_written(self.lsb_increment)?, &k(self.lsb_increment.key))?;
+        let range = non_negative(scaled(self.range)?, &k(self.range.key))?;
         Ok(TriadParams {
             bias,
             turn_on_sigma,
@@ -641,50 +667,44 @@ impl GyroConfig {
     pub fn params(&self, prefix: &str) -> Result<TriadParams> {
         Raw {
             p: prefix,
-            bias: (&self.bias_deg_h, DEG_H, "bias_deg_h"),
+            bias: Term::new(&self.bias_deg_h, DEG_H, "bias_deg_h"),
             bias_alias: self.constant_bias_rad_s.as_ref(),
-            turn_on: (
+            turn_on: Term::new(
                 &self.turn_on_bias_sigma_deg_h,
                 DEG_H,
                 "turn_on_bias_sigma_deg_h",
             ),
-            white: [
-                (&self.arw_deg_rt_h, DEG / 60.0, "arw_deg_rt_h"),
-                (
-                    &self.noise_density_deg_s_rt_hz,
-                    DEG,
-                    "noise_density_deg_s_rt_hz",
-                ),
-            ],
+            white_rw: Term::new(&self.arw_deg_rt_h, DEG / 60.0, "arw_deg_rt_h"),
+            white_density: Term::new(
+                &self.noise_density_deg_s_rt_hz,
+                DEG,
+                "noise_density_deg_s_rt_hz",
+            ),
             white_alias: self.noise_density_rad_s_rt_hz.as_ref(),
-            bi: (
+            bias_instability: Term::new(
                 &self.bias_instability_deg_h,
                 DEG_H,
                 "bias_instability_deg_h",
             ),
-            bi_alias: self.bias_instability_rad_s.as_ref(),
-            bi_tau: &self.bias_instability_tau_s,
-            gm: (&self.gm_sigma_deg_h, DEG_H, "gm_sigma_deg_h"),
+            bias_instability_alias: self.bias_instability_rad_s.as_ref(),
+            bias_instability_tau: &self.bias_instability_tau_s,
+            gm_sigma: Term::new(&self.gm_sigma_deg_h, DEG_H, "gm_sigma_deg_h"),
             gm_tau: &self.gm_tau_s,
-            rw: (&self.rrw_deg_h_rt_h, DEG_H / 60.0, "rrw_deg_h_rt_h"),
-            rw_alias: self.random_walk_rad_s_rt_s.as_ref(),
+            random_walk: Term::new(&self.rrw_deg_h_rt_h, DEG_H / 60.0, "rrw_deg_h_rt_h"),
+            random_walk_alias: self.random_walk_rad_s_rt_s.as_ref(),
             scale: &self.scale_factor_ppm,
             scale_sigma: &self.scale_factor_sigma_ppm,
             cross: &self.cross_axis_skew_mrad,
             mis: &self.misalignment_mrad,
             mis_sigma: &self.misalignment_sigma_mrad,
-            ar1: [
-                (&self.ar1_c_rad_s, "ar1_c_rad_s"),
-                (&self.ar1_d, "ar1_d"),
-                (&self.ar1_sigma_rad_s, "ar1_sigma_rad_s"),
-                (&self.ar1_f_hz, "ar1_f_hz"),
-            ],
+            ar1_c: Key::new(&self.ar1_c_rad_s, "ar1_c_rad_s"),
+            ar1_d: Key::new(&self.ar1_d, "ar1_d"),
+            ar1_sigma: Key::new(&self.ar1_sigma_rad_s, "ar1_sigma_rad_s"),
+            ar1_f: Key::new(&self.ar1_f_hz, "ar1_f_hz"),
             g_sens: Some(&self.g_sensitivity_deg_h_g),
-            lsb: [
-                (&self.quantisation_lsb_rad_s, "quantisation_lsb_rad_s"),
-                (&self.quantisation_lsb_rad, "quantisation_lsb_rad"),
-            ],
-            range: (&self.range_deg_s, DEG, "range_deg_s"),
+            lsb_rate: Key::new(&self.quantisation_lsb_rad_s, "quantisation_lsb_rad_s"),
+            lsb_increment: Key::new(&self.quantisation_lsb_rad, "quantisation_lsb_rad"),
+            range: Term::new(&self.range_deg_s, DEG, "range_deg_s"),
         }
         .params()
     }
@@ -695,52 +715,52 @@ impl AccelConfig {
     pub fn params(&self, prefix: &str) -> Result<TriadParams> {
         Raw {
             p: prefix,
-            bias: (&self.bias_mg, G0 * 1e-3, "bias_mg"),
+            bias: Term::new(&self.bias_mg, G0 * 1e-3, "bias_mg"),
             bias_alias: self.constant_bias_m_s2.as_ref(),
-            turn_on: (
+            turn_on: Term::new(
                 &self.turn_on_bias_sigma_mg,
                 G0 * 1e-3,
                 "turn_on_bias_sigma_mg",
             ),
-            white: [
-                (&self.vrw_m_s_rt_h, 1.0 / 60.0, "vrw_m_s_rt_h"),
-                (
-                    &self.noise_density_ug_rt_hz,
-                    G0 * 1e-6,
-                    "noise_density_ug_rt_hz",
-                ),
-            ],
+            white_rw: Term::new(&self.vrw_m_s_rt_h, 1.0 / 60.0, "vrw_m_s_rt_h"),
+            white_density: Term::new(
+                &self.noise_density_ug_rt_hz,
+                G0 * 1e-6,
+                "noise_density_ug_rt_hz",
+            ),
             white_alias: self.noise_density_m_s2_rt_hz.as_ref(),
-            bi: (&self.bias_instability_ug, G0 * 1e-6, "bias_instability_ug"),
-            bi_alias: self.bias_instability_m_s2.as_ref(),
-            bi_tau: &self.bias_instability_tau_s,
-            gm: (&self.gm_sigma_ug, G0 * 1e-6, "gm_sigma_ug"),
+            bias_instability: Term::new(
+                &self.bias_instability_ug,
+                G0 * 1e-6,
+                "bias_instability_ug",
+            ),
+            bias_instability_alias: self.bias_instability_m_s2.as_ref(),
+            bias_instability_tau: &self.bias_instability_tau_s,
+            gm_sigma: Term::new(&self.gm_sigma_ug, G0 * 1e-6, "gm_sigma_ug"),
             gm_tau: &self.gm_tau_s,
-            rw: (&self.rrw_ug_rt_h, G0 * 1e-6 / 60.0, "rrw_ug_rt_h"),
-            rw_alias: self.random_walk_m_s2_rt_s.as_ref(),
+            random_walk: Term::new(&self.rrw_ug_rt_h, G0 * 1e-6 / 60.0, "rrw_ug_rt_h"),
+            random_walk_alias: self.random_walk_m_s2_rt_s.as_ref(),
             scale: &self.scale_factor_ppm,
             scale_sigma: &self.scale_factor_sigma_ppm,
             cross: &self.cross_axis_skew_mrad,
             mis: &self.misalignment_mrad,
             mis_sigma: &self.misalignment_sigma_mrad,
-            ar1: [
-                (&self.ar1_c_m_s2, "ar1_c_m_s2"),
-                (&self.ar1_d, "ar1_d"),
-                (&self.ar1_sigma_m_s2, "ar1_sigma_m_s2"),
-                (&self.ar1_f_hz, "ar1_f_hz"),
-            ],
+            ar1_c: Key::new(&self.ar1_c_m_s2, "ar1_c_m_s2"),
+            ar1_d: Key::new(&self.ar1_d, "ar1_d"),
+            ar1_sigma: Key::new(&self.ar1_sigma_m_s2, "ar1_sigma_m_s2"),
+            ar1_f: Key::new(&self.ar1_f_hz, "ar1_f_hz"),
             g_sens: None,
-            lsb: [
-                (&self.quantisation_lsb_m_s2, "quantisation_lsb_m_s2"),
-                (&self.quantisation_lsb_m_s, "quantisation_lsb_m_s"),
-            ],
-            range: (&self.range_g, G0, "range_g"),
+            lsb_rate: Key::new(&self.quantisation_lsb_m_s2, "quantisation_lsb_m_s2"),
+            lsb_increment: Key::new(&self.quantisation_lsb_m_s, "quantisation_lsb_m_s"),
+            range: Term::new(&self.range_g, G0, "range_g"),
         }
         .params()
     }
 }
 
-/// Validated SI parameters of a whole IMU.
+/// Validated SI parameters of a whole IMU: made only by
+/// [`ImuConfig::params`], so an [`super::Imu`] is never built from an
+/// unchecked configuration. Keeps the configuration it came from.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ImuParams {
     /// (φ_X, φ_Y, φ_Z), rad.
@@ -748,21 +768,34 @@ pub struct ImuParams {
     pub install_sigma: [f64; 3],
     pub gyro: TriadParams,
     pub accel: TriadParams,
+    config: ImuConfig,
 }
 
-/// Names of the built-in presets, in order of grade.
-pub const PRESETS: [&str; 6] = [
-    "ideal",
-    "thesis",
-    "consumer",
-    "industrial",
-    "tactical",
-    "navigation",
-];
+impl ImuParams {
+    /// The configuration these parameters were validated from.
+    pub fn config(&self) -> &ImuConfig {
+        &self.config
+    }
+
+    /// The configuration as a TOML table (what a scenario file would hold).
+    pub fn to_toml(&self) -> toml::Table {
+        self.config.to_toml()
+    }
+
+    /// The same unit held by its case (a test fixture): no installation
+    /// misalignment, neither constant nor drawn.
+    pub fn without_installation(&self) -> Self {
+        let mut p = self.clone();
+        p.install = [0.0; 3];
+        p.install_sigma = [0.0; 3];
+        p
+    }
+}
 
 impl ImuConfig {
-    /// Validate and convert to SI. `prefix` is the key path of the IMU table
-    /// in the scenario (usually `imu`), used in every error message.
+    /// Validate and convert to SI — the one check of an IMU configuration.
+    /// `prefix` is the key path of the IMU table in the scenario (usually
+    /// `imu`), used in every error message.
     pub fn params(&self, prefix: &str) -> Result<ImuParams> {
         let p = |n: &str| join(prefix, n);
         Ok(ImuParams {
@@ -778,61 +811,13 @@ impl ImuConfig {
             .map(|x| x * DEG),
             gyro: self.gyro.params(&p("gyro"))?,
             accel: self.accel.params(&p("accel"))?,
+            config: self.clone(),
         })
     }
 
     /// Check every key; the error names the offending key under `prefix`.
     pub fn validate(&self, prefix: &str) -> Result<()> {
         self.params(prefix).map(|_| ())
-    }
-
-    /// A built-in preset by name (see [`PRESETS`] and `presets.rs`).
-    pub fn preset(name: &str) -> Result<ImuConfig> {
-        super::presets::preset(name).ok_or_else(|| {
-            Error::config(
-                "imu.preset",
-                format!("unknown IMU preset {name:?}; known: {}", PRESETS.join(", ")),
-            )
-        })
-    }
-
-    /// Start from preset `name` and apply `overrides` (a TOML table with the
-    /// same layout as [`ImuConfig`], e.g. `{gyro = {arw_deg_rt_h = 0.2}}`).
-    /// Errors name the key path under `prefix`, e.g. `imu.gyro.arw_deg_rt_h`.
-    pub fn from_preset_with_overrides(
-        name: &str,
-        overrides: &toml::Table,
-        prefix: &str,
-    ) -> Result<ImuConfig> {
-        let base = Self::preset(name)?;
-        let mut table = toml::Table::try_from(&base)
-            .map_err(|e| Error::config(prefix, format!("internal: {e}")))?;
-        crate::scenario::merge_tables(&mut table, overrides);
-        let cfg: ImuConfig = from_toml_value(toml::Value::Table(table), prefix)?;
-        cfg.validate(prefix)?;
-        Ok(cfg)
-    }
-
-    /// Read an `[imu]` scenario table: an optional `preset` key (default
-    /// `ideal`) and overrides of any field.
-    pub fn from_toml(table: &toml::Table, prefix: &str) -> Result<ImuConfig> {
-        let mut overrides = table.clone();
-        let name = match overrides.remove("preset") {
-            None => "ideal".to_string(),
-            Some(toml::Value::String(s)) => s,
-            Some(v) => {
-                return Err(Error::config(
-                    join(prefix, "preset"),
-                    format!("must be a preset name (string), got {}", v.type_str()),
-                ))
-            }
-        };
-        Self::preset(&name)
-            .map_err(|e| match e {
-                Error::Config { message, .. } => Error::config(join(prefix, "preset"), message),
-                other => other,
-            })
-            .and_then(|_| Self::from_preset_with_overrides(&name, &overrides, prefix))
     }
 
     /// The configuration as a TOML table (what a scenario file would hold).

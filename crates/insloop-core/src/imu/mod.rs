@@ -1,5 +1,11 @@
 //! IMU error model: what turns ideal ω_ib^b and f_b into what a real IMU
-//! outputs (issue 3). The seed's terms (DESIGN.md §2) plus the datasheet terms.
+//! outputs. The seed's terms (DESIGN.md §2) plus the datasheet terms.
+//!
+//! Modules: `config` (the serde schema and its one validation into
+//! [`ImuParams`]), `presets` (the built-in configurations and the `[imu]`
+//! table: preset + overrides), `sensor_error` (the sensor equation and its
+//! inverse), `noise` (the noise processes). [`Imu::new`] takes only validated
+//! [`ImuParams`].
 //!
 //! # The pipeline, in order (one [`Imu::step_rates`] / [`Imu::step_increments`])
 //! 1. **Installation misalignment** (the seed's small-angle table): airframe
@@ -16,7 +22,7 @@
 //!    everything the axis senses; b = in-run constant bias + turn-on bias (per
 //!    run) + `SensorPerturbation` bias is output-referred (not scaled). This
 //!    is the model the thermal compensation inverts exactly,
-//!    corrected = (y − b̂)/(1 + ŝ) = u (thermal/compensation.rs). To first order
+//!    corrected = (y − b̂)/(1 + ŝ) = u ([`SensorError`], [`SensorInverse`]). To first order
 //!    it is the seed's B_x = W + k f_x + U_z f_y − U_y f_z (the k·M product is
 //!    second order). G = diagonal g-sensitivity of the gyros (a bias).
 //! 3. **Noise**: white (ARW/VRW), the seed's AR(1), and the slow terms —
@@ -39,8 +45,11 @@
 pub mod config;
 pub mod noise;
 mod presets;
+pub mod sensor_error;
 
-pub use config::{AccelConfig, Axes, GyroConfig, ImuConfig, ImuParams, TriadParams, PRESETS};
+pub use config::{AccelConfig, Axes, GyroConfig, ImuConfig, ImuParams, TriadParams};
+pub use presets::PRESETS;
+pub use sensor_error::{SensorError, SensorInverse};
 
 use rand::Rng;
 use rand_distr::StandardNormal;
@@ -51,7 +60,7 @@ use crate::rng::stream;
 use noise::{AxisNoise, FlickerBank, GaussMarkov, RandomWalk, SlowNoise, White, WhiteAr1};
 
 /// Per-step additive perturbations of the IMU errors supplied from outside the
-/// sensor model — the seam through which the thermal model (issue 4) adds its
+/// sensor model — the seam through which the thermal model adds its
 /// temperature-dependent bias and scale-factor terms. Zero means "none".
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SensorPerturbation {
@@ -63,6 +72,26 @@ pub struct SensorPerturbation {
     pub accel_bias_m_s2: V3,
     /// Extra accelerometer scale-factor error per axis.
     pub accel_scale: V3,
+}
+
+impl SensorPerturbation {
+    /// The gyro part as a sensor error (s, b).
+    #[inline(always)]
+    pub fn gyro(&self) -> SensorError {
+        SensorError {
+            scale: self.gyro_scale,
+            bias: self.gyro_bias_rad_s,
+        }
+    }
+
+    /// The accelerometer part as a sensor error (s, b).
+    #[inline(always)]
+    pub fn accel(&self) -> SensorError {
+        SensorError {
+            scale: self.accel_scale,
+            bias: self.accel_bias_m_s2,
+        }
+    }
 }
 
 /// One IMU sample. For rate outputs: gyro rad/s, accel m/s²; for increment
@@ -246,14 +275,25 @@ impl Triad {
     }
 
     /// Steps 2–4 of the pipeline on instrument-axis input `x` (rate units):
-    /// y = (1 + k)∘(I + M)x + b (+ G f) + noise, then saturation.
+    /// y = (1 + k + s)∘(I + M)x + b0 + b (+ G f) + noise, then saturation;
+    /// `extra` is the per-step (s, b).
     #[inline]
-    fn corrupt(&mut self, x: &V3, f_s: &V3, bias_p: &V3, scale_p: &V3) -> V3 {
+    fn corrupt(&mut self, x: &V3, f_s: &V3, extra: &SensorError) -> V3 {
         // What each sensing axis picks up; the channel gain scales all of it.
         let u = x + self.cross * x;
-        let mut y = u + self.bias + bias_p;
+        // Each axis owns its noise streams, so drawing all three first does
+        // not change any draw.
+        let n = V3::new(
+            self.noise[0].step(),
+            self.noise[1].step(),
+            self.noise[2].step(),
+        );
+        let unit = SensorError {
+            scale: self.scale,
+            bias: self.bias,
+        };
+        let mut y = unit.raw_pipeline(extra, &u, &n);
         for i in 0..3 {
-            y[i] += (self.scale[i] + scale_p[i]) * u[i] + self.noise[i].step();
             if self.has_g {
                 y[i] += self.g_sensitivity[i] * f_s[i];
             }
@@ -301,25 +341,19 @@ pub struct Imu {
 
 impl Imu {
     /// Build the IMU of run `run` of a scenario seeded `seed`, sampled at
-    /// `rate_hz`. Per-run draws (turn-on bias, scale factor, misalignment,
-    /// installation) come from their own named streams, e.g.
-    /// `imu.gyro.x.turn_on_bias`; each noise term of each axis has its own
-    /// stream, e.g. `imu.gyro.x.white`.
-    pub fn new(cfg: &ImuConfig, rate_hz: f64, seed: u64, run: u64) -> Result<Imu> {
-        let p = cfg.params("imu")?;
-        Self::from_params(&p, rate_hz, seed, run)
-    }
-
-    /// As [`Imu::new`] from already validated parameters.
-    pub fn from_params(p: &ImuParams, rate_hz: f64, seed: u64, run: u64) -> Result<Imu> {
+    /// `rate_hz`, from validated parameters ([`ImuConfig::params`]). Per-run
+    /// draws (turn-on bias, scale factor, misalignment, installation) come
+    /// from their own named streams, e.g. `imu.gyro.x.turn_on_bias`; each
+    /// noise term of each axis has its own stream, e.g. `imu.gyro.x.white`.
+    pub fn new(p: &ImuParams, rate_hz: f64, seed: u64, run: u64) -> Result<Imu> {
         Self::power_on(p, rate_hz, seed, run, "imu")
     }
 
     /// Another power-on of the same unit (e.g. in the thermal chamber): the
     /// unit's draws — scale factor, non-orthogonality, installation — are those
-    /// of [`Imu::from_params`] with the same (seed, run), while the turn-on bias
+    /// of [`Imu::new`] with the same (seed, run), while the turn-on bias
     /// and every noise term come from streams named `{session}.gyro.x.…`
-    /// (`session = "imu"` is [`Imu::from_params`]), so the two sessions' noise
+    /// (`session = "imu"` is [`Imu::new`]), so the two sessions' noise
     /// is independent.
     pub fn power_on(
         p: &ImuParams,
@@ -358,12 +392,8 @@ impl Imu {
     fn corrupt_rates(&mut self, omega_ib_b: &V3, f_b: &V3, pert: &SensorPerturbation) -> (V3, V3) {
         let w_s = self.c_sb * omega_ib_b;
         let f_s = self.c_sb * f_b;
-        let g = self
-            .gyro
-            .corrupt(&w_s, &f_s, &pert.gyro_bias_rad_s, &pert.gyro_scale);
-        let a = self
-            .accel
-            .corrupt(&f_s, &f_s, &pert.accel_bias_m_s2, &pert.accel_scale);
+        let g = self.gyro.corrupt(&w_s, &f_s, &pert.gyro());
+        let a = self.accel.corrupt(&f_s, &f_s, &pert.accel());
         (g, a)
     }
 
@@ -408,5 +438,70 @@ impl Imu {
             gyro_err: g - dtheta_ideal,
             accel_err: a - dv_ideal,
         }
+    }
+
+    /// One output per input sample: ideal rates (or increments when
+    /// `increments`) in airframe axes → measured, no external perturbation.
+    pub fn corrupt_series(
+        &mut self,
+        gyro_in: &[V3],
+        accel_in: &[V3],
+        increments: bool,
+    ) -> (Vec<V3>, Vec<V3>) {
+        let pert = SensorPerturbation::default();
+        let mut go = Vec::with_capacity(gyro_in.len());
+        let mut ao = Vec::with_capacity(accel_in.len());
+        for (w, f) in gyro_in.iter().zip(accel_in) {
+            let o = if increments {
+                self.step_increments(w, f, &pert)
+            } else {
+                self.step_rates(w, f, &pert)
+            };
+            go.push(o.gyro);
+            ao.push(o.accel);
+        }
+        (go, ao)
+    }
+
+    /// A static record: constant ideal `omega_ib_b` (rad/s) and `f_b` (m/s²)
+    /// for `n_samples` samples, returned as means over blocks of `block`
+    /// samples (rates) or block sums (increments; the inputs are then
+    /// ω·Δt and f·Δt). A trailing partial block is dropped; `block` ≥ 1.
+    pub fn static_blocks(
+        &mut self,
+        omega_ib_b: &V3,
+        f_b: &V3,
+        n_samples: usize,
+        block: usize,
+        increments: bool,
+    ) -> (Vec<V3>, Vec<V3>) {
+        let pert = SensorPerturbation::default();
+        let block = block.max(1);
+        let nb = n_samples / block;
+        let mut go = Vec::with_capacity(nb);
+        let mut ao = Vec::with_capacity(nb);
+        let dt = self.dt;
+        let (wi, fi) = if increments {
+            (omega_ib_b * dt, f_b * dt)
+        } else {
+            (*omega_ib_b, *f_b)
+        };
+        let norm = if increments { 1.0 } else { 1.0 / block as f64 };
+        for _ in 0..nb {
+            let mut sg = V3::zeros();
+            let mut sa = V3::zeros();
+            for _ in 0..block {
+                let o = if increments {
+                    self.step_increments(&wi, &fi, &pert)
+                } else {
+                    self.step_rates(&wi, &fi, &pert)
+                };
+                sg += o.gyro;
+                sa += o.accel;
+            }
+            go.push(sg * norm);
+            ao.push(sa * norm);
+        }
+        (go, ao)
     }
 }

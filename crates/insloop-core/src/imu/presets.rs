@@ -3,14 +3,70 @@
 //! [assumed] not on the data sheet — a class-typical value chosen so that the
 //! Allan curve has the shape such sensors show (state it when you publish).
 //! Data-sheet "typ." or 1σ figures are used as 1σ of the per-run draws.
+//!
+//! Also the `[imu]` table (a `preset` key and overrides of any field),
+//! resolved by the shared [`crate::scenario::resolve_preset`].
 
-use super::config::{AccelConfig, Axes, GyroConfig, ImuConfig, G0};
+use super::config::{AccelConfig, Axes, GyroConfig, ImuConfig, ImuParams, G0};
+use crate::error::{Error, Result};
+use crate::scenario::{merge_over, resolve_preset};
+
+/// Names of the built-in presets, in order of grade.
+pub const PRESETS: [&str; 6] = [
+    "ideal",
+    "thesis",
+    "consumer",
+    "industrial",
+    "tactical",
+    "navigation",
+];
+
+impl ImuConfig {
+    /// A built-in preset by name (see [`PRESETS`]).
+    pub fn preset(name: &str) -> Result<ImuConfig> {
+        preset(name).ok_or_else(|| {
+            Error::config(
+                "imu.preset",
+                format!("unknown IMU preset {name:?}; known: {}", PRESETS.join(", ")),
+            )
+        })
+    }
+
+    /// Start from preset `name` and apply `overrides` (a TOML table with the
+    /// same layout as [`ImuConfig`], e.g. `{gyro = {arw_deg_rt_h = 0.2}}`).
+    /// Errors name the key path under `prefix`, e.g. `imu.gyro.arw_deg_rt_h`.
+    /// Not range-checked: [`ImuConfig::params`] does that.
+    pub fn from_preset_with_overrides(
+        name: &str,
+        overrides: &toml::Table,
+        prefix: &str,
+    ) -> Result<ImuConfig> {
+        merge_over(&Self::preset(name)?, overrides, prefix)
+    }
+
+    /// Read an `[imu]` scenario table: an optional `preset` key (default
+    /// `ideal`) and overrides of any field. Not range-checked.
+    pub fn from_toml(table: &toml::Table, prefix: &str) -> Result<ImuConfig> {
+        Ok(resolve_preset(table, prefix, "ideal", Self::preset)?.1)
+    }
+}
+
+impl ImuParams {
+    /// Preset `name` with `overrides` merged on top, validated.
+    pub fn from_preset_with_overrides(
+        name: &str,
+        overrides: &toml::Table,
+        prefix: &str,
+    ) -> Result<ImuParams> {
+        ImuConfig::from_preset_with_overrides(name, overrides, prefix)?.params(prefix)
+    }
+}
 
 fn a(v: f64) -> Axes {
     Axes::One(v)
 }
 
-pub(super) fn preset(name: &str) -> Option<ImuConfig> {
+fn preset(name: &str) -> Option<ImuConfig> {
     Some(match name {
         "ideal" => ImuConfig::default(),
         "thesis" => thesis(),

@@ -228,7 +228,7 @@ impl StationaryBias {
         };
         let rate = c.imu_rate_hz;
         let dt = 1.0 / rate;
-        let mut imu = Imu::from_params(&self.imu, rate, seed, run)?;
+        let mut imu = Imu::new(&self.imu, rate, seed, run)?;
         let mut ins = Ins::new(earth, truth, c.algorithm, c.vertical);
         let pert = SensorPerturbation::default();
         let n_out = (self.n_steps / self.every) as usize;

@@ -1,10 +1,13 @@
 //! Scenario files: parsing with errors that name the file, the key path and
 //! what is allowed. The schema itself is the serde structs of each module
 //! (`deny_unknown_fields`, defaults, units in key names); this module turns
-//! serde's complaints into messages a user can act on.
+//! serde's complaints into messages a user can act on. [`resolve_preset`] is
+//! the one way a section's `preset` key and its overrides become a
+//! configuration (used for `[imu]` and `[thermal]`).
 
 use crate::error::{Error, Result};
 use serde::de::DeserializeOwned;
+use serde::Serialize;
 
 /// Parse TOML text into `T`. Errors read `SOURCE: KEY.PATH: message` for a
 /// bad value, or `SOURCE:LINE:COL: message` for bad TOML syntax.
@@ -66,6 +69,50 @@ pub fn merge_tables(base: &mut toml::Table, over: &toml::Table) {
             }
         }
     }
+}
+
+/// `base` with `over` deep-merged on top ([`merge_tables`]), deserialised
+/// back into `T`; unknown or mistyped keys are errors naming the key path
+/// under `prefix`. No range checks: those belong to each config's `params`.
+pub fn merge_over<T: Serialize + DeserializeOwned>(
+    base: &T,
+    over: &toml::Table,
+    prefix: &str,
+) -> Result<T> {
+    let mut table = toml::Table::try_from(base)
+        .map_err(|e| Error::config(prefix, format!("internal: {e}")))?;
+    merge_tables(&mut table, over);
+    from_toml_value(toml::Value::Table(table), prefix)
+}
+
+/// A section with an optional `preset` key (string; `default` when absent)
+/// and overrides of any field: the preset `preset(name)` with the other keys
+/// merged over it ([`merge_over`]). Returns (preset name, configuration).
+/// Errors of `preset` (an unknown name) are reported at `PREFIX.preset`.
+pub fn resolve_preset<T: Serialize + DeserializeOwned>(
+    section: &toml::Table,
+    prefix: &str,
+    default: &str,
+    preset: impl Fn(&str) -> Result<T>,
+) -> Result<(String, T)> {
+    let key = join_key(prefix, "preset");
+    let mut over = section.clone();
+    let name = match over.remove("preset") {
+        None => default.to_string(),
+        Some(toml::Value::String(s)) => s,
+        Some(v) => {
+            return Err(Error::config(
+                key,
+                format!("must be a preset name (string), got {}", v.type_str()),
+            ))
+        }
+    };
+    let base = preset(&name).map_err(|e| match e {
+        Error::Config { message, .. } => Error::config(key, message),
+        other => other,
+    })?;
+    let cfg = merge_over(&base, &over, prefix)?;
+    Ok((name, cfg))
 }
 
 fn syntax_error(text: &str, source: &str, e: &toml::de::Error) -> Error {
@@ -145,5 +192,56 @@ mod tests {
         );
         let e = from_toml_value::<Outer>(toml::Value::Table(Default::default()), "s");
         assert!(e.unwrap_err().to_string().starts_with("s: missing field"));
+    }
+
+    #[derive(Debug, Default, PartialEq, serde::Serialize, Deserialize)]
+    #[serde(deny_unknown_fields, default)]
+    struct Section {
+        a: f64,
+        inner: Nested,
+    }
+    #[derive(Debug, Default, PartialEq, serde::Serialize, Deserialize)]
+    #[serde(deny_unknown_fields, default)]
+    struct Nested {
+        b: f64,
+        c: f64,
+    }
+
+    fn presets(name: &str) -> Result<Section> {
+        match name {
+            "zero" => Ok(Section::default()),
+            "one" => Ok(Section {
+                a: 1.0,
+                inner: Nested { b: 1.0, c: 1.0 },
+            }),
+            _ => Err(Error::config("anything", format!("unknown preset {name:?}"))),
+        }
+    }
+
+    #[test]
+    fn presets_resolve_with_deep_merged_overrides() {
+        let t = |s: &str| s.parse::<toml::Table>().unwrap();
+        let (n, c) = resolve_preset(&t("preset = \"one\"\ninner.b = 5.0"), "s", "zero", presets)
+            .unwrap();
+        assert_eq!(n, "one");
+        // b overridden, its sibling c kept from the preset.
+        assert_eq!(
+            c,
+            Section {
+                a: 1.0,
+                inner: Nested { b: 5.0, c: 1.0 }
+            }
+        );
+        let (n, c) = resolve_preset(&t(""), "s", "zero", presets).unwrap();
+        assert_eq!((n.as_str(), c), ("zero", Section::default()));
+        let err = |s: &str| {
+            resolve_preset(&t(s), "s", "zero", presets)
+                .unwrap_err()
+                .to_string()
+        };
+        assert!(err("preset = 3").starts_with("s.preset: must be a preset name"));
+        assert!(err("preset = \"two\"").starts_with("s.preset: unknown preset"));
+        let e = err("inner.d = 1.0");
+        assert!(e.starts_with("s.inner.d") && e.contains("unknown field"), "{e}");
     }
 }

@@ -18,10 +18,10 @@
 
 use crate::error::{Error, Result};
 use crate::flight::FlightConfig;
-use crate::imu::ImuConfig;
+use crate::imu::{ImuConfig, ImuParams};
 use crate::ins::{Algorithm, VerticalChannel};
-use crate::scenario::{from_toml, from_toml_value, merge_tables};
-use crate::thermal::{CompensationConfig, ThermalConfig};
+use crate::scenario::{from_toml, from_toml_value, resolve_preset};
+use crate::thermal::{CompensationConfig, ThermalConfig, ThermalParams};
 use serde::{Deserialize, Serialize};
 
 pub const SCHEMA_VERSION: u32 = 1;
@@ -141,9 +141,9 @@ pub struct Scenario {
     pub duration_s: f64,
     pub rates: RatesConfig,
     pub flight: FlightConfig,
-    pub imu: ImuConfig,
+    pub imu: ImuParams,
     pub imu_preset: String,
-    pub thermal: ThermalConfig,
+    pub thermal: ThermalParams,
     pub thermal_preset: String,
     pub compensation: CompensationConfig,
     pub ins: InsConfig,
@@ -241,32 +241,11 @@ impl Scenario {
         flight.run = 0;
         flight.validate()?;
 
-        let imu_preset = match f.imu.get("preset") {
-            Some(toml::Value::String(s)) => s.clone(),
-            _ => "ideal".into(),
-        };
-        let imu = ImuConfig::from_toml(&f.imu, "imu")?;
-
-        let mut over = f.thermal;
-        let thermal_preset = match over.remove("preset") {
-            None => "none".to_string(),
-            Some(toml::Value::String(s)) => s,
-            Some(v) => {
-                return Err(Error::config(
-                    "thermal.preset",
-                    format!("must be a preset name, got {}", v.type_str()),
-                ))
-            }
-        };
-        let base = ThermalConfig::preset(&thermal_preset).map_err(|e| match e {
-            Error::Config { message, .. } => Error::config("thermal.preset", message),
-            other => other,
-        })?;
-        let mut table = toml::Table::try_from(&base)
-            .map_err(|e| Error::config("thermal", format!("internal: {e}")))?;
-        merge_tables(&mut table, &over);
-        let thermal: ThermalConfig = from_toml_value(toml::Value::Table(table), "thermal")?;
-        thermal.validate("thermal")?;
+        let (imu_preset, imu) = resolve_preset(&f.imu, "imu", "ideal", ImuConfig::preset)?;
+        let imu = imu.params("imu")?;
+        let (thermal_preset, thermal) =
+            resolve_preset(&f.thermal, "thermal", "none", ThermalConfig::preset)?;
+        let thermal = thermal.params("thermal")?;
         f.compensation.validate("compensation")?;
         let dispersions = super::dispersion::parse(&f.dispersion)?;
         for (key, v) in [

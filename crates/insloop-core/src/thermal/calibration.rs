@@ -1,738 +1,22 @@
-//! Simulated thermal-chamber calibration of a static IMU and the least-squares
-//! fit of the compensation polynomials with their uncertainties.
-//!
-//! Chamber: the air temperature follows a soak profile (set-points held for a
-//! dwell, then recorded) or a ramp; the IMU's temperature follows the air
-//! through its own thermal model (+ self-heating), read by its own sensor. The
-//! IMU is set in six positions — each axis up and down (IEEE Std 1293-1998
-//! Annex A and IEEE Std 836 six-position test; Titterton & Weston 2nd ed.
-//! §8.4.2.3) — so each accelerometer sees +g, −g and 0, and each gyro ±Ω sinφ
-//! (± the rate-table rate, if any) and the horizontal Earth rate: bias and scale
-//! factor separate at every temperature.
-//!
-//! Measurement model (per axis, per averaged bin j, x_j = T̄_meas,j − T_ref):
+//! Where the compensation table comes from — the simulated chamber run and
+//! its fit, the true polynomials, or a table given directly — and the
+//! scenario's `[compensation]` section that chooses.
 //!
 //! ```text
-//! ȳ_j = Σ_k c_k x_j^k + (1 + Σ_k d_k x_j^k)·ū_j + ε_j      (k = 0..order)
+//! ChamberParams ─► chamber::run_chamber_with ─► ChamberData ─► fit::fit ─► CompensationTable ─► Compensator
 //! ```
-//!
-//! with ū the true specific force or rate. Linear in θ = (c, d): ordinary least
-//! squares by SVD of the column-scaled design matrix A (Golub & Van Loan 4th ed.
-//! §5.5), covariance Cov θ = s²(AᵀA)⁻¹, s² = |r|²/(m − p) (Björck, *Numerical
-//! Methods for Least Squares Problems* §1.1.3). Without a rate table the gyro
-//! scale factor is not fitted (the Earth rate alone cannot resolve it: the
-//! table then gives ŝ = 0 and no σ).
-//!
-//! What produces the raw samples ([`ChamberSensor`]):
-//! - `White` (the default of [`run_chamber`] / [`calibrate`]):
-//!   raw = (1 + s0 + s(T))∘u + b0 + b(T) + white noise, σ per sample, from the
-//!   streams `thermal.chamber.gyro` / `thermal.chamber.accel`, with b0, s0 the
-//!   chamber keys `*_bias0_*`, `*_scale0_ppm`;
-//! - `Imu(&ImuConfig)`: the issue-3 sensor model ([`Imu`]) with the thermal
-//!   errors added through [`crate::imu::SensorPerturbation`] — the same
-//!   pipeline as in flight (cross-axis, AR(1), bias instability, quantisation
-//!   …). It is another power-on of the same unit ([`Imu::power_on`]): the
-//!   unit's scale-factor and misalignment draws equal the flight IMU's of the
-//!   same (seed, run); turn-on bias and noise come from `thermal.chamber.imu.*`
-//!   streams. No installation misalignment: the fixture holds the IMU case.
-//!
-//! The temperature reading uses the stream `thermal.chamber.sensor`.
 
-use super::compensation::CompensationTable;
-use super::errors::ThermalErrors;
-use super::model::ThermalModel;
-use super::sensor::TempSensor;
-use super::{finite, finite_all, join, non_negative, positive, ThermalConfig, ThermalStage};
-use crate::attitude::{M3, V3};
-use crate::earth::Earth;
+use super::chamber::{run_chamber_with, ChamberConfig, ChamberParams, ChamberSensor};
+use super::compensation::{CompensationTable, Compensator};
+use super::fit::{fit, CalibrationResult};
+use super::{join, ThermalParams};
 use crate::error::{Error, Result};
-use crate::imu::{Imu, ImuConfig};
-use crate::rng;
-use nalgebra::{DMatrix, DVector};
-use rand::Rng;
-use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
-
-/// Temperature profile of the chamber.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum ChamberProfile {
-    /// Hold each set-point for a dwell, then record every position.
-    #[default]
-    Soak,
-    /// For each position: settle at the start, ramp to the end while recording.
-    Ramp,
-}
-
-impl ChamberProfile {
-    pub fn parse(name: &str) -> Option<Self> {
-        match name {
-            "soak" => Some(Self::Soak),
-            "ramp" => Some(Self::Ramp),
-            _ => None,
-        }
-    }
-}
-
-/// The chamber run and the fit.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ChamberConfig {
-    pub profile: ChamberProfile,
-    /// Polynomial order of the fit, 1..3.
-    pub order: usize,
-    /// Number of static positions (six-position: each axis up and down).
-    pub positions: usize,
-    /// Soak: air set-points, °C, in the order visited.
-    pub soak_temps_c: Vec<f64>,
-    /// Dwell before recording at a set-point (soak) or before a ramp, s.
-    pub soak_dwell_s: f64,
-    /// Soak: recording time per position per set-point, s.
-    pub record_s: f64,
-    /// Ramp: air temperature at start and end, °C, and rate, °C/min.
-    pub ramp_start_c: f64,
-    pub ramp_end_c: f64,
-    pub ramp_rate_c_per_min: f64,
-    /// IMU sample rate in the chamber, Hz.
-    pub sample_rate_hz: f64,
-    /// Samples are averaged over bins of this length; each bin is one LS row, s.
-    pub average_s: f64,
-    /// Chamber site.
-    pub lat_deg: f64,
-    pub alt_m: f64,
-    /// Rate of a rate table turning about the vertical, °/s (0 = static).
-    pub rate_table_deg_s: f64,
-    /// White noise of one sample, per axis (white-noise sensor only; the IMU
-    /// model has its own noise).
-    pub accel_noise_m_s2: f64,
-    pub gyro_noise_rad_s: f64,
-    /// Temperature-independent bias and scale error of the IMU under test
-    /// (the fit's c0, d0 recover them; white-noise sensor only — must stay
-    /// zero with the IMU model, whose configuration holds them).
-    pub accel_bias0_m_s2: [f64; 3],
-    pub gyro_bias0_rad_s: [f64; 3],
-    pub accel_scale0_ppm: [f64; 3],
-    pub gyro_scale0_ppm: [f64; 3],
-}
-
-impl Default for ChamberConfig {
-    fn default() -> Self {
-        Self {
-            profile: ChamberProfile::Soak,
-            order: 3,
-            positions: 6,
-            soak_temps_c: vec![-10.0, 0.0, 10.0, 20.0, 30.0, 40.0, 50.0],
-            soak_dwell_s: 3000.0,
-            record_s: 60.0,
-            ramp_start_c: -10.0,
-            ramp_end_c: 50.0,
-            ramp_rate_c_per_min: 0.5,
-            sample_rate_hz: 100.0,
-            average_s: 1.0,
-            lat_deg: 55.75,
-            alt_m: 150.0,
-            rate_table_deg_s: 0.0,
-            // Thesis AR(1) drive levels C (DESIGN.md §2), white here.
-            accel_noise_m_s2: 0.003,
-            gyro_noise_rad_s: 5.7e-4,
-            accel_bias0_m_s2: [0.0; 3],
-            gyro_bias0_rad_s: [0.0; 3],
-            accel_scale0_ppm: [0.0; 3],
-            gyro_scale0_ppm: [0.0; 3],
-        }
-    }
-}
-
-impl ChamberConfig {
-    pub fn validate(&self, prefix: &str) -> Result<()> {
-        let key = |k: &str| join(prefix, k);
-        if !(1..=3).contains(&self.order) {
-            return Err(Error::config(
-                key("order"),
-                format!("must be 1, 2 or 3, got {}", self.order),
-            ));
-        }
-        if self.positions != 6 {
-            return Err(Error::config(
-                key("positions"),
-                format!(
-                    "only the six-position test is implemented, got {}",
-                    self.positions
-                ),
-            ));
-        }
-        positive(prefix, "sample_rate_hz", self.sample_rate_hz)?;
-        positive(prefix, "average_s", self.average_s)?;
-        if self.average_s * self.sample_rate_hz < 1.0 {
-            return Err(Error::config(key("average_s"), "shorter than one sample"));
-        }
-        non_negative(prefix, "soak_dwell_s", self.soak_dwell_s)?;
-        finite(prefix, "lat_deg", self.lat_deg)?;
-        if self.lat_deg.abs() > 90.0 {
-            return Err(Error::config(
-                key("lat_deg"),
-                format!("{} is outside ±90°", self.lat_deg),
-            ));
-        }
-        finite(prefix, "alt_m", self.alt_m)?;
-        finite(prefix, "rate_table_deg_s", self.rate_table_deg_s)?;
-        non_negative(prefix, "accel_noise_m_s2", self.accel_noise_m_s2)?;
-        non_negative(prefix, "gyro_noise_rad_s", self.gyro_noise_rad_s)?;
-        finite_all(prefix, "accel_bias0_m_s2", &self.accel_bias0_m_s2)?;
-        finite_all(prefix, "gyro_bias0_rad_s", &self.gyro_bias0_rad_s)?;
-        finite_all(prefix, "accel_scale0_ppm", &self.accel_scale0_ppm)?;
-        finite_all(prefix, "gyro_scale0_ppm", &self.gyro_scale0_ppm)?;
-        match self.profile {
-            ChamberProfile::Soak => {
-                finite_all(prefix, "soak_temps_c", &self.soak_temps_c)?;
-                let mut distinct = self.soak_temps_c.clone();
-                distinct.sort_by(f64::total_cmp);
-                distinct.dedup();
-                if distinct.len() < self.order + 1 {
-                    return Err(Error::config(
-                        key("soak_temps_c"),
-                        format!(
-                            "{} distinct set-points cannot fit a polynomial of order {} (need {})",
-                            distinct.len(),
-                            self.order,
-                            self.order + 1
-                        ),
-                    ));
-                }
-                positive(prefix, "record_s", self.record_s)?;
-            }
-            ChamberProfile::Ramp => {
-                finite(prefix, "ramp_start_c", self.ramp_start_c)?;
-                finite(prefix, "ramp_end_c", self.ramp_end_c)?;
-                positive(prefix, "ramp_rate_c_per_min", self.ramp_rate_c_per_min)?;
-                if self.ramp_start_c == self.ramp_end_c {
-                    return Err(Error::config(key("ramp_end_c"), "equals ramp_start_c"));
-                }
-            }
-        }
-        Ok(())
-    }
-
-    /// Whether the gyro scale factor is fitted (needs a rate table).
-    pub fn fits_gyro_scale(&self) -> bool {
-        self.rate_table_deg_s != 0.0
-    }
-}
-
-/// One averaged bin of chamber data (one LS row per axis).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct ChamberBin {
-    /// Position index 0..6 (+x up, −x up, +y up, −y up, +z up, −z up… see [`position_c_nb`]).
-    pub position: usize,
-    pub temp_c: f64,
-    pub temp_meas_c: f64,
-    pub dtdt_c_s: f64,
-    pub gyro_true_rad_s: V3,
-    pub accel_true_m_s2: V3,
-    pub gyro_raw_rad_s: V3,
-    pub accel_raw_m_s2: V3,
-}
-
-/// All bins of a chamber run, in time order.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct ChamberData {
-    pub bins: Vec<ChamberBin>,
-    pub average_s: f64,
-    /// Temperature-independent bias and scale error (dimensionless) of the
-    /// unit under test — what the fit's c0 and d0 estimate: the chamber keys
-    /// for the white-noise sensor, the IMU's constant + turn-on bias and scale
-    /// factor (with its per-run draw) for the IMU model.
-    pub accel_bias0_m_s2: [f64; 3],
-    pub accel_scale0: [f64; 3],
-    pub gyro_bias0_rad_s: [f64; 3],
-    pub gyro_scale0: [f64; 3],
-}
-
-/// What produces the chamber's raw samples (see the module documentation).
-#[derive(Clone, Copy, Debug, Default)]
-pub enum ChamberSensor<'a> {
-    /// Ideal sensor + the chamber's constant errors + white noise.
-    #[default]
-    White,
-    /// The issue-3 IMU model with this configuration.
-    Imu(&'a ImuConfig),
-}
-
-/// Stream prefix of the chamber's IMU power-on (turn-on bias and noise).
-pub const CHAMBER_IMU_SESSION: &str = "thermal.chamber.imu";
-
-/// The raw-sample generator of a chamber run.
-enum Source {
-    /// Gyro and accelerometer noise streams.
-    White(Box<[rng::StreamRng; 2]>),
-    Imu(Box<Imu>),
-}
-
-/// Fit of one triad: coefficients [c0..c3] per axis (unused orders zero), 1σ,
-/// RMS of the residuals of the averaged bins.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct SensorFit {
-    pub bias: [[f64; 4]; 3],
-    pub bias_sigma: [[f64; 4]; 3],
-    /// Dimensionless scale-factor coefficients (not ppm).
-    pub scale: [[f64; 4]; 3],
-    pub scale_sigma: [[f64; 4]; 3],
-    pub scale_fitted: bool,
-    pub residual_rms: [f64; 3],
-    /// Rows − parameters of each axis fit.
-    pub dof: usize,
-}
-
-/// What `calibrate` returns.
-#[derive(Clone, Debug, PartialEq)]
-pub struct CalibrationResult {
-    pub table: CompensationTable,
-    pub accel: SensorFit,
-    pub gyro: SensorFit,
-    pub data: ChamberData,
-}
-
-/// Body(FRD) → ENU DCM of six-position `p` at table angle 0: body axis i = p/2
-/// points up (p even) or down (p odd); axis (i+1) mod 3 points East.
-pub fn position_c_nb(p: usize) -> M3 {
-    let i = p / 2;
-    let s = match p % 2 {
-        0 => 1.0,
-        _ => -1.0,
-    };
-    let up = V3::new(0.0, 0.0, 1.0);
-    let east = V3::new(1.0, 0.0, 0.0);
-    let north = V3::new(0.0, 1.0, 0.0);
-    let mut c = M3::zeros();
-    // Columns are the body axes expressed in n; e_k = e_i × e_j keeps it right-handed.
-    c.set_column(i, &(s * up));
-    c.set_column((i + 1) % 3, &east);
-    c.set_column((i + 2) % 3, &(s * north));
-    c
-}
-
-/// Rotation about Up by angle a (ENU), for the rate table.
-fn rot_up(a: f64) -> M3 {
-    let (s, c) = a.sin_cos();
-    M3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
-}
-
-struct Chamber<'a> {
-    cfg: &'a ChamberConfig,
-    dt: f64,
-    stage: ThermalStage,
-    source: Source,
-    omega_ie_n: V3,
-    g: f64,
-    rate: f64,
-    per_bin: usize,
-    bins: Vec<ChamberBin>,
-}
-
-impl Chamber<'_> {
-    /// Step the IMU's thermal state (and the IMU model's noise) without recording.
-    fn dwell(&mut self, duration_s: f64, ambient_c: f64) {
-        let n = (duration_s / self.dt).round() as usize;
-        for _ in 0..n {
-            let o = self.stage.step_ambient(ambient_c);
-            if let Source::Imu(imu) = &mut self.source {
-                // Slow noise (bias instability, random walk) keeps evolving.
-                imu.step_rates(&V3::zeros(), &V3::zeros(), &o.perturbation);
-            }
-        }
-    }
-
-    /// Raw (gyro, accel) outputs for true body rate `w_b` and force `f_b`.
-    #[inline]
-    fn raw(&mut self, w_b: &V3, f_b: &V3, pert: &crate::imu::SensorPerturbation) -> (V3, V3) {
-        match &mut self.source {
-            Source::White(rngs) => {
-                let [rng_g, rng_a] = &mut **rngs;
-                let cfg = self.cfg;
-                let ng = V3::from_fn(|_, _| rng_g.sample::<f64, _>(StandardNormal));
-                let na = V3::from_fn(|_, _| rng_a.sample::<f64, _>(StandardNormal));
-                let s0g = V3::from(cfg.gyro_scale0_ppm) * 1e-6;
-                let s0a = V3::from(cfg.accel_scale0_ppm) * 1e-6;
-                // raw = (1 + s)∘u + b + noise — the model the IMU pipeline applies.
-                let g = w_b
-                    + w_b.component_mul(&(s0g + pert.gyro_scale))
-                    + V3::from(cfg.gyro_bias0_rad_s)
-                    + pert.gyro_bias_rad_s
-                    + ng * cfg.gyro_noise_rad_s;
-                let a = f_b
-                    + f_b.component_mul(&(s0a + pert.accel_scale))
-                    + V3::from(cfg.accel_bias0_m_s2)
-                    + pert.accel_bias_m_s2
-                    + na * cfg.accel_noise_m_s2;
-                (g, a)
-            }
-            Source::Imu(imu) => {
-                let o = imu.step_rates(w_b, f_b, pert);
-                (o.gyro, o.accel)
-            }
-        }
-    }
-
-    /// Record `n` samples at position `p`; the air temperature at sample k is
-    /// `ambient(k)`.
-    fn record(&mut self, p: usize, n: usize, ambient: impl Fn(usize) -> f64) {
-        let c0 = position_c_nb(p);
-        let w_n = self.omega_ie_n + V3::new(0.0, 0.0, self.rate);
-        let f_n = V3::new(0.0, 0.0, self.g);
-        let mut acc = ChamberBin {
-            position: p,
-            ..Default::default()
-        };
-        let mut count = 0usize;
-        for k in 0..n {
-            let o = self.stage.step_ambient(ambient(k));
-            let c_bn = if self.rate != 0.0 {
-                (rot_up(self.rate * k as f64 * self.dt) * c0).transpose()
-            } else {
-                c0.transpose()
-            };
-            let w_b = c_bn * w_n;
-            let f_b = c_bn * f_n;
-            let (g_raw, a_raw) = self.raw(&w_b, &f_b, &o.perturbation);
-            acc.temp_c += o.temp_c;
-            acc.temp_meas_c += o.temp_meas_c;
-            acc.dtdt_c_s += o.dtdt_c_s;
-            acc.gyro_true_rad_s += w_b;
-            acc.accel_true_m_s2 += f_b;
-            acc.gyro_raw_rad_s += g_raw;
-            acc.accel_raw_m_s2 += a_raw;
-            count += 1;
-            if count == self.per_bin {
-                let m = 1.0 / count as f64;
-                self.bins.push(ChamberBin {
-                    position: p,
-                    temp_c: acc.temp_c * m,
-                    temp_meas_c: acc.temp_meas_c * m,
-                    dtdt_c_s: acc.dtdt_c_s * m,
-                    gyro_true_rad_s: acc.gyro_true_rad_s * m,
-                    accel_true_m_s2: acc.accel_true_m_s2 * m,
-                    gyro_raw_rad_s: acc.gyro_raw_rad_s * m,
-                    accel_raw_m_s2: acc.accel_raw_m_s2 * m,
-                });
-                acc = ChamberBin {
-                    position: p,
-                    ..Default::default()
-                };
-                count = 0;
-            }
-        }
-    }
-}
-
-/// Run the chamber on the IMU `thermal` with the white-noise sensor; random
-/// streams keyed by (seed, run).
-pub fn run_chamber(
-    thermal: &ThermalConfig,
-    cfg: &ChamberConfig,
-    seed: u64,
-    run: u64,
-) -> Result<ChamberData> {
-    run_chamber_with(thermal, cfg, ChamberSensor::White, seed, run)
-}
-
-/// Run the chamber with the raw samples from `sensor`.
-pub fn run_chamber_with(
-    thermal: &ThermalConfig,
-    cfg: &ChamberConfig,
-    sensor: ChamberSensor<'_>,
-    seed: u64,
-    run: u64,
-) -> Result<ChamberData> {
-    thermal.validate("thermal")?;
-    cfg.validate("chamber")?;
-    let dt = 1.0 / cfg.sample_rate_hz;
-    let earth = Earth::krasovsky();
-    let lat = cfg.lat_deg.to_radians();
-    let first_air = match cfg.profile {
-        ChamberProfile::Soak => cfg.soak_temps_c[0],
-        ChamberProfile::Ramp => cfg.ramp_start_c,
-    };
-    let mut model = ThermalModel::with_ambient(&thermal.model, dt, first_air)?;
-    // The IMU has been powered for long: self-heating settled.
-    model.settle(first_air);
-    let t0 = model.temp_c();
-    let sensor_t = TempSensor::with_stream(
-        &thermal.sensor,
-        dt,
-        t0,
-        rng::stream(seed, run, "thermal.chamber.sensor"),
-    )?;
-    let stage = ThermalStage {
-        model,
-        sensor: sensor_t,
-        errors: ThermalErrors::new(thermal, t0),
-    };
-    let (source, b0a, s0a, b0g, s0g) = match sensor {
-        ChamberSensor::White => (
-            Source::White(Box::new([
-                rng::stream(seed, run, "thermal.chamber.gyro"),
-                rng::stream(seed, run, "thermal.chamber.accel"),
-            ])),
-            cfg.accel_bias0_m_s2,
-            cfg.accel_scale0_ppm.map(|v| v * 1e-6),
-            cfg.gyro_bias0_rad_s,
-            cfg.gyro_scale0_ppm.map(|v| v * 1e-6),
-        ),
-        ChamberSensor::Imu(imu_cfg) => {
-            for (key, v) in [
-                ("accel_bias0_m_s2", cfg.accel_bias0_m_s2),
-                ("gyro_bias0_rad_s", cfg.gyro_bias0_rad_s),
-                ("accel_scale0_ppm", cfg.accel_scale0_ppm),
-                ("gyro_scale0_ppm", cfg.gyro_scale0_ppm),
-            ] {
-                if v != [0.0; 3] {
-                    return Err(Error::config(
-                        join("chamber", key),
-                        "the IMU model gives the constant errors: set them in the IMU \
-                         configuration, not the chamber",
-                    ));
-                }
-            }
-            let mut p = imu_cfg.params("imu")?;
-            p.install = [0.0; 3];
-            p.install_sigma = [0.0; 3];
-            let imu = Imu::power_on(&p, cfg.sample_rate_hz, seed, run, CHAMBER_IMU_SESSION)?;
-            let v = |x: V3| [x.x, x.y, x.z];
-            let (b0a, s0a) = (v(imu.accel.bias), v(imu.accel.scale));
-            let (b0g, s0g) = (v(imu.gyro.bias), v(imu.gyro.scale));
-            (Source::Imu(Box::new(imu)), b0a, s0a, b0g, s0g)
-        }
-    };
-    let per_bin = ((cfg.average_s * cfg.sample_rate_hz).round() as usize).max(1);
-    let mut ch = Chamber {
-        cfg,
-        dt,
-        stage,
-        source,
-        omega_ie_n: earth.omega_ie_n(lat),
-        g: earth.gravity(lat, cfg.alt_m),
-        rate: cfg.rate_table_deg_s.to_radians(),
-        per_bin,
-        bins: Vec::new(),
-    };
-    match cfg.profile {
-        ChamberProfile::Soak => {
-            let n = (cfg.record_s * cfg.sample_rate_hz).round() as usize;
-            for &air in &cfg.soak_temps_c {
-                ch.dwell(cfg.soak_dwell_s, air);
-                for p in 0..cfg.positions {
-                    ch.record(p, n, |_| air);
-                }
-            }
-        }
-        ChamberProfile::Ramp => {
-            let span = cfg.ramp_end_c - cfg.ramp_start_c;
-            let rate_c_s = span.signum() * cfg.ramp_rate_c_per_min / 60.0;
-            let n = (span.abs() / rate_c_s.abs() * cfg.sample_rate_hz).round() as usize;
-            let start = cfg.ramp_start_c;
-            for p in 0..cfg.positions {
-                ch.dwell(cfg.soak_dwell_s, start);
-                ch.record(p, n, |k| start + rate_c_s * (k + 1) as f64 * dt);
-            }
-        }
-    }
-    if ch.bins.is_empty() {
-        return Err(Error::config(
-            "chamber.record_s",
-            "records no complete averaging bin",
-        ));
-    }
-    Ok(ChamberData {
-        bins: ch.bins,
-        average_s: cfg.average_s,
-        accel_bias0_m_s2: b0a,
-        accel_scale0: s0a,
-        gyro_bias0_rad_s: b0g,
-        gyro_scale0: s0g,
-    })
-}
-
-/// Least-squares fit of one axis: returns (bias coeffs, bias σ, scale coeffs,
-/// scale σ, residual RMS, dof).
-#[allow(clippy::type_complexity)]
-fn fit_axis(
-    x: &[f64],
-    u: &[f64],
-    y: &[f64],
-    order: usize,
-    fit_scale: bool,
-    what: &str,
-) -> Result<([f64; 4], [f64; 4], [f64; 4], [f64; 4], f64, usize)> {
-    let m = x.len();
-    let nb = order + 1;
-    let p = if fit_scale { 2 * nb } else { nb };
-    if m <= p {
-        return Err(Error::config(
-            "chamber",
-            format!("{what}: {m} averaged bins cannot fit {p} coefficients"),
-        ));
-    }
-    let mut a = DMatrix::<f64>::zeros(m, p);
-    // Model: y − u = Σ c_k x^k + Σ d_k u x^k (the unit gain is known).
-    let mut rhs = DVector::<f64>::zeros(m);
-    for j in 0..m {
-        let mut xp = 1.0;
-        for k in 0..nb {
-            a[(j, k)] = xp;
-            if fit_scale {
-                a[(j, nb + k)] = u[j] * xp;
-            }
-            xp *= x[j];
-        }
-        rhs[j] = y[j] - u[j];
-    }
-    // Column scaling conditions x³ against 1 and g·x³ against x.
-    let norms: Vec<f64> = (0..p)
-        .map(|c| {
-            let n = a.column(c).norm();
-            if n > 0.0 {
-                n
-            } else {
-                1.0
-            }
-        })
-        .collect();
-    for (c, n) in norms.iter().enumerate() {
-        a.column_mut(c).scale_mut(1.0 / n);
-    }
-    let svd = a.clone().svd(true, true);
-    let sv = &svd.singular_values;
-    let smax = sv.max();
-    let smin = sv.min();
-    if smin.is_nan() || smin <= 1e-10 * smax {
-        return Err(Error::config(
-            "chamber",
-            format!(
-                "{what}: the positions and temperatures do not separate bias and scale factor \
-                 (design matrix condition {:.1e})",
-                smax / smin
-            ),
-        ));
-    }
-    let theta_s = svd
-        .solve(&rhs, 0.0)
-        .map_err(|e| Error::input(format!("{what}: least squares failed: {e}")))?;
-    let resid = &rhs - &a * &theta_s;
-    let dof = m - p;
-    let s2 = resid.norm_squared() / dof as f64;
-    let v_t = svd.v_t.as_ref().expect("V computed");
-    let mut out_b = [0.0; 4];
-    let mut out_bs = [0.0; 4];
-    let mut out_s = [0.0; 4];
-    let mut out_ss = [0.0; 4];
-    for c in 0..p {
-        // Var θ_c = s² Σ_i (V_ci / σ_i)² / n_c²
-        let var: f64 = (0..p).map(|i| (v_t[(i, c)] / sv[i]).powi(2)).sum::<f64>() * s2;
-        let val = theta_s[c] / norms[c];
-        let sig = var.sqrt() / norms[c];
-        if c < nb {
-            out_b[c] = val;
-            out_bs[c] = sig;
-        } else {
-            out_s[c - nb] = val;
-            out_ss[c - nb] = sig;
-        }
-    }
-    Ok((
-        out_b,
-        out_bs,
-        out_s,
-        out_ss,
-        (resid.norm_squared() / m as f64).sqrt(),
-        dof,
-    ))
-}
-
-/// Fit one triad from chamber data.
-fn fit_sensor(
-    data: &ChamberData,
-    t_ref_c: f64,
-    order: usize,
-    fit_scale: bool,
-    gyro: bool,
-) -> Result<SensorFit> {
-    let x: Vec<f64> = data.bins.iter().map(|b| b.temp_meas_c - t_ref_c).collect();
-    let mut fit = SensorFit {
-        scale_fitted: fit_scale,
-        ..Default::default()
-    };
-    for axis in 0..3 {
-        let (u, y): (Vec<f64>, Vec<f64>) = data
-            .bins
-            .iter()
-            .map(|b| {
-                if gyro {
-                    (b.gyro_true_rad_s[axis], b.gyro_raw_rad_s[axis])
-                } else {
-                    (b.accel_true_m_s2[axis], b.accel_raw_m_s2[axis])
-                }
-            })
-            .unzip();
-        let name = format!(
-            "{} {}",
-            if gyro { "gyro" } else { "accel" },
-            ["x", "y", "z"][axis]
-        );
-        let (b, bs, s, ss, rms, dof) = fit_axis(&x, &u, &y, order, fit_scale, &name)?;
-        fit.bias[axis] = b;
-        fit.bias_sigma[axis] = bs;
-        fit.scale[axis] = s;
-        fit.scale_sigma[axis] = ss;
-        fit.residual_rms[axis] = rms;
-        fit.dof = dof;
-    }
-    Ok(fit)
-}
-
-/// Fit the compensation table (polynomials of T_meas about `t_ref_c`) to chamber data.
-pub fn fit(
-    data: &ChamberData,
-    t_ref_c: f64,
-    order: usize,
-    fit_gyro_scale: bool,
-) -> Result<CalibrationResult> {
-    if !(1..=3).contains(&order) {
-        return Err(Error::config(
-            "chamber.order",
-            format!("must be 1, 2 or 3, got {order}"),
-        ));
-    }
-    let accel = fit_sensor(data, t_ref_c, order, true, false)?;
-    let gyro = fit_sensor(data, t_ref_c, order, fit_gyro_scale, true)?;
-    let ppm = |m: [[f64; 4]; 3]| m.map(|r| r.map(|v| v * 1e6));
-    let table = CompensationTable {
-        t_ref_c,
-        order,
-        accel_bias_poly_m_s2: accel.bias,
-        accel_scale_poly_ppm: ppm(accel.scale),
-        gyro_bias_poly_rad_s: gyro.bias,
-        gyro_scale_poly_ppm: ppm(gyro.scale),
-        accel_bias_poly_sigma_m_s2: Some(accel.bias_sigma),
-        accel_scale_poly_sigma_ppm: Some(ppm(accel.scale_sigma)),
-        gyro_bias_poly_sigma_rad_s: Some(gyro.bias_sigma),
-        gyro_scale_poly_sigma_ppm: if fit_gyro_scale {
-            Some(ppm(gyro.scale_sigma))
-        } else {
-            None
-        },
-    };
-    Ok(CalibrationResult {
-        table,
-        accel,
-        gyro,
-        data: data.clone(),
-    })
-}
 
 /// Run the chamber (white-noise sensor) and fit: the whole `insloop calibrate`.
 pub fn calibrate(
-    thermal: &ThermalConfig,
-    cfg: &ChamberConfig,
+    thermal: &ThermalParams,
+    cfg: &ChamberParams,
     seed: u64,
     run: u64,
 ) -> Result<CalibrationResult> {
@@ -741,12 +25,127 @@ pub fn calibrate(
 
 /// Run the chamber with the raw samples from `sensor` and fit.
 pub fn calibrate_with(
-    thermal: &ThermalConfig,
-    cfg: &ChamberConfig,
+    thermal: &ThermalParams,
+    cfg: &ChamberParams,
     sensor: ChamberSensor<'_>,
     seed: u64,
     run: u64,
 ) -> Result<CalibrationResult> {
     let data = run_chamber_with(thermal, cfg, sensor, seed, run)?;
     fit(&data, thermal.t_ref_c, cfg.order, cfg.fits_gyro_scale())
+}
+
+/// Where the compensation table comes from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CompensationSource {
+    /// Run the simulated thermal chamber on this IMU (the realistic case).
+    #[default]
+    Chamber,
+    /// The true polynomials (a perfect calibration; the thesis's POST = 0).
+    Truth,
+    /// Coefficients entered directly under `table`.
+    Table,
+}
+
+/// The scenario switch and the table's origin.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CompensationConfig {
+    /// The one switch of the thesis experiment: compensation on or off.
+    pub enabled: bool,
+    pub source: CompensationSource,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub table: Option<CompensationTable>,
+    pub chamber: ChamberConfig,
+}
+
+impl Default for CompensationConfig {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            source: CompensationSource::Chamber,
+            table: None,
+            chamber: ChamberConfig::default(),
+        }
+    }
+}
+
+impl CompensationConfig {
+    /// Check the section — its one check — into [`CompensationParams`];
+    /// errors name the key under `prefix` (e.g. `compensation`).
+    pub fn params(&self, prefix: &str) -> Result<CompensationParams> {
+        let table = match (&self.source, &self.table) {
+            (CompensationSource::Table, None) => {
+                return Err(Error::config(
+                    join(prefix, "table"),
+                    "required when source = \"table\"",
+                ))
+            }
+            (_, Some(t)) => {
+                t.validate(&join(prefix, "table"))?;
+                Some(t.clone())
+            }
+            (_, None) => None,
+        };
+        Ok(CompensationParams {
+            enabled: self.enabled,
+            source: self.source,
+            table,
+            chamber: self.chamber.params(&join(prefix, "chamber"))?,
+        })
+    }
+
+    /// Check the section; errors name the key under `prefix`.
+    pub fn validate(&self, prefix: &str) -> Result<()> {
+        self.params(prefix).map(|_| ())
+    }
+
+    /// Check the section and build its compensator ([`CompensationParams::build`]).
+    pub fn build(&self, thermal: &ThermalParams, seed: u64, run: u64) -> Result<Compensator> {
+        self.params("compensation")?.build(thermal, seed, run)
+    }
+}
+
+/// A validated [`CompensationConfig`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct CompensationParams {
+    pub enabled: bool,
+    pub source: CompensationSource,
+    /// Present when `source` is `Table` (validated).
+    pub table: Option<CompensationTable>,
+    pub chamber: ChamberParams,
+}
+
+impl CompensationParams {
+    /// The compensator for the IMU `thermal` (runs the chamber with the
+    /// white-noise sensor if asked; chamber noise streams keyed by (seed, run)).
+    pub fn build(&self, thermal: &ThermalParams, seed: u64, run: u64) -> Result<Compensator> {
+        self.build_with(thermal, ChamberSensor::White, seed, run)
+    }
+
+    /// As [`CompensationParams::build`], the chamber's raw samples from
+    /// `sensor` — `ChamberSensor::Imu(&imu_params)` calibrates the flight IMU
+    /// model itself (another power-on of the same unit).
+    pub fn build_with(
+        &self,
+        thermal: &ThermalParams,
+        sensor: ChamberSensor<'_>,
+        seed: u64,
+        run: u64,
+    ) -> Result<Compensator> {
+        if !self.enabled {
+            return Ok(Compensator::disabled());
+        }
+        let table = match self.source {
+            CompensationSource::Truth => CompensationTable::from_truth(thermal),
+            CompensationSource::Table => self.table.clone().ok_or_else(|| {
+                Error::config("compensation.table", "required when source = \"table\"")
+            })?,
+            CompensationSource::Chamber => {
+                calibrate_with(thermal, &self.chamber, sensor, seed, run)?.table
+            }
+        };
+        Ok(Compensator::new(&table, true))
+    }
 }

@@ -6,17 +6,17 @@
 //! b̂(T) = Σ_{k=0..3} ĉ_k x^k,  ŝ(T) = Σ_{k=0..3} d̂_k x^k,  x = T_meas − T_ref
 //! ```
 //!
-//! the inverse of the measurement model raw = (1 + s)·true + b (PX4's
+//! the inverse of the sensor equation raw = (1 + s)∘true + b
+//! ([`crate::imu::SensorInverse`]; PX4's
 //! `TemperatureCompensation::apply_corrections`, ArduPilot's
 //! `AP_InertialSensor_TCal::correct_sensor` apply the same offset-then-scale
 //! correction). Only the on-board reading T_meas is used. b̂ and 1/(1 + ŝ)
 //! are cached while T_meas does not change (it is quantised and sampled).
 
-use super::calibration::{ChamberConfig, ChamberSensor};
 use super::{finite, finite_rows, join, ThermalConfig};
 use crate::attitude::V3;
 use crate::error::{Error, Result};
-use crate::imu::SensorPerturbation;
+use crate::imu::{SensorError, SensorInverse, SensorPerturbation};
 use serde::{Deserialize, Serialize};
 
 /// A compensation table: per-axis polynomials of T_meas, coefficients
@@ -162,14 +162,17 @@ impl SensorPolys {
 
     /// (b̂, ŝ) at x = T_meas − T_ref.
     #[inline(always)]
-    pub fn eval(&self, x: f64) -> (V3, V3) {
+    pub fn eval(&self, x: f64) -> SensorError {
         let mut bias = [0.0; 3];
         let mut scale = [0.0; 3];
         for i in 0..3 {
             bias[i] = ((self.b[3][i] * x + self.b[2][i]) * x + self.b[1][i]) * x + self.b[0][i];
             scale[i] = ((self.s[3][i] * x + self.s[2][i]) * x + self.s[1][i]) * x + self.s[0][i];
         }
-        (V3::from(bias), V3::from(scale))
+        SensorError {
+            scale: V3::from(scale),
+            bias: V3::from(bias),
+        }
     }
 }
 
@@ -182,10 +185,8 @@ pub struct Compensator {
     gyro: SensorPolys,
     // Cache for the last T_meas.
     cached_t: f64,
-    gyro_bias: V3,
-    gyro_gain: V3,
-    accel_bias: V3,
-    accel_gain: V3,
+    gyro_inv: SensorInverse,
+    accel_inv: SensorInverse,
 }
 
 impl Compensator {
@@ -196,10 +197,8 @@ impl Compensator {
             accel: table.accel_polys(),
             gyro: table.gyro_polys(),
             cached_t: f64::NAN,
-            gyro_bias: V3::zeros(),
-            gyro_gain: V3::repeat(1.0),
-            accel_bias: V3::zeros(),
-            accel_gain: V3::repeat(1.0),
+            gyro_inv: SensorInverse::default(),
+            accel_inv: SensorInverse::default(),
         };
         c.update(table.t_ref_c);
         c
@@ -221,23 +220,14 @@ impl Compensator {
         }
         self.cached_t = temp_meas_c;
         let x = temp_meas_c - self.t_ref_c;
-        let (bg, sg) = self.gyro.eval(x);
-        let (ba, sa) = self.accel.eval(x);
-        self.gyro_bias = bg;
-        self.accel_bias = ba;
-        // Six independent divisions in one array so they vectorise (divpd).
-        let s6 = [sg.x, sg.y, sg.z, sa.x, sa.y, sa.z];
-        let g6 = s6.map(|s| 1.0 / (1.0 + s));
-        self.gyro_gain = V3::new(g6[0], g6[1], g6[2]);
-        self.accel_gain = V3::new(g6[3], g6[4], g6[5]);
+        self.gyro_inv = SensorInverse::new(&self.gyro.eval(x));
+        self.accel_inv = SensorInverse::new(&self.accel.eval(x));
     }
 
-    /// (b̂_gyro, ŝ_gyro, b̂_accel, ŝ_accel) at `temp_meas_c`.
-    pub fn estimates(&self, temp_meas_c: f64) -> (V3, V3, V3, V3) {
+    /// (gyro, accel) estimates (b̂, ŝ) at `temp_meas_c`.
+    pub fn estimates(&self, temp_meas_c: f64) -> (SensorError, SensorError) {
         let x = temp_meas_c - self.t_ref_c;
-        let (bg, sg) = self.gyro.eval(x);
-        let (ba, sa) = self.accel.eval(x);
-        (bg, sg, ba, sa)
+        (self.gyro.eval(x), self.accel.eval(x))
     }
 
     /// Correct raw rates in place: ω_ib^b (rad/s) and f_b (m/s²).
@@ -247,8 +237,8 @@ impl Compensator {
             return;
         }
         self.update(temp_meas_c);
-        *omega_ib_b = (*omega_ib_b - self.gyro_bias).component_mul(&self.gyro_gain);
-        *f_b = (*f_b - self.accel_bias).component_mul(&self.accel_gain);
+        *omega_ib_b = self.gyro_inv.correct(omega_ib_b);
+        *f_b = self.accel_inv.correct(f_b);
     }
 
     /// The temperature-induced error left in the output, for the statistics
@@ -263,8 +253,8 @@ impl Compensator {
         f_true: &V3,
         p: &SensorPerturbation,
     ) -> (V3, V3) {
-        let mut w = omega_true + omega_true.component_mul(&p.gyro_scale) + p.gyro_bias_rad_s;
-        let mut f = f_true + f_true.component_mul(&p.accel_scale) + p.accel_bias_m_s2;
+        let mut w = p.gyro().raw(omega_true);
+        let mut f = p.accel().raw(f_true);
         self.apply_rates(temp_meas_c, &mut w, &mut f);
         (w - omega_true, f - f_true)
     }
@@ -276,90 +266,24 @@ impl Compensator {
             return;
         }
         self.update(temp_meas_c);
-        *dtheta = (*dtheta - self.gyro_bias * dt_s).component_mul(&self.gyro_gain);
-        *dv = (*dv - self.accel_bias * dt_s).component_mul(&self.accel_gain);
+        *dtheta = self.gyro_inv.correct_increment(dtheta, dt_s);
+        *dv = self.accel_inv.correct_increment(dv, dt_s);
     }
-}
 
-/// Where the compensation table comes from.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum CompensationSource {
-    /// Run the simulated thermal chamber on this IMU (the realistic case).
-    #[default]
-    Chamber,
-    /// The true polynomials (a perfect calibration; the thesis's POST = 0).
-    Truth,
-    /// Coefficients entered directly under `table`.
-    Table,
-}
-
-/// The scenario switch and the table's origin.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct CompensationConfig {
-    /// The one switch of the thesis experiment: compensation on or off.
-    pub enabled: bool,
-    pub source: CompensationSource,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub table: Option<CompensationTable>,
-    pub chamber: ChamberConfig,
-}
-
-impl Default for CompensationConfig {
-    fn default() -> Self {
-        Self {
-            enabled: false,
-            source: CompensationSource::Chamber,
-            table: None,
-            chamber: ChamberConfig::default(),
-        }
-    }
-}
-
-impl CompensationConfig {
-    pub fn validate(&self, prefix: &str) -> Result<()> {
-        match (&self.source, &self.table) {
-            (CompensationSource::Table, None) => {
-                return Err(Error::config(
-                    join(prefix, "table"),
-                    "required when source = \"table\"",
-                ))
+    /// Correct a record in place: sample k read `temp_meas_c[k]`; rates, or
+    /// increments over `dt_s` when it is given. The slices have one length.
+    pub fn apply_series(
+        &mut self,
+        temp_meas_c: &[f64],
+        gyro: &mut [V3],
+        accel: &mut [V3],
+        dt_s: Option<f64>,
+    ) {
+        for ((t, g), a) in temp_meas_c.iter().zip(gyro).zip(accel) {
+            match dt_s {
+                Some(dt) => self.apply_increments(*t, dt, g, a),
+                None => self.apply_rates(*t, g, a),
             }
-            (_, Some(t)) => t.validate(&join(prefix, "table"))?,
-            _ => {}
         }
-        self.chamber.validate(&join(prefix, "chamber"))
-    }
-
-    /// The compensator for the IMU `thermal` (runs the chamber with the
-    /// white-noise sensor if asked; chamber noise streams keyed by (seed, run)).
-    pub fn build(&self, thermal: &ThermalConfig, seed: u64, run: u64) -> Result<Compensator> {
-        self.build_with(thermal, ChamberSensor::White, seed, run)
-    }
-
-    /// As [`CompensationConfig::build`], the chamber's raw samples from
-    /// `sensor` — `ChamberSensor::Imu(&imu_cfg)` calibrates the flight IMU
-    /// model itself (another power-on of the same unit).
-    pub fn build_with(
-        &self,
-        thermal: &ThermalConfig,
-        sensor: ChamberSensor<'_>,
-        seed: u64,
-        run: u64,
-    ) -> Result<Compensator> {
-        if !self.enabled {
-            return Ok(Compensator::disabled());
-        }
-        let table = match self.source {
-            CompensationSource::Truth => CompensationTable::from_truth(thermal),
-            CompensationSource::Table => self.table.clone().ok_or_else(|| {
-                Error::config("compensation.table", "required when source = \"table\"")
-            })?,
-            CompensationSource::Chamber => {
-                super::calibration::calibrate_with(thermal, &self.chamber, sensor, seed, run)?.table
-            }
-        };
-        Ok(Compensator::new(&table, true))
     }
 }

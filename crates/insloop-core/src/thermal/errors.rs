@@ -20,7 +20,7 @@
 //! keeps it free of chatter when T hovers). Polynomials are evaluated by
 //! Horner's rule (no powf).
 
-use super::{finite_all, finite_rows, ThermalConfig};
+use super::{finite_all, finite_rows, ThermalParams};
 use crate::attitude::V3;
 use crate::error::Result;
 use crate::imu::SensorPerturbation;
@@ -55,7 +55,7 @@ pub struct GyroThermalConfig {
 }
 
 impl AccelThermalConfig {
-    pub fn validate(&self, prefix: &str) -> Result<()> {
+    pub(super) fn validate(&self, prefix: &str) -> Result<()> {
         finite_rows(prefix, "bias_poly_m_s2_per_c", &self.bias_poly_m_s2_per_c)?;
         finite_rows(prefix, "scale_poly_ppm_per_c", &self.scale_poly_ppm_per_c)?;
         finite_all(
@@ -77,7 +77,7 @@ impl AccelThermalConfig {
 }
 
 impl GyroThermalConfig {
-    pub fn validate(&self, prefix: &str) -> Result<()> {
+    pub(super) fn validate(&self, prefix: &str) -> Result<()> {
         finite_rows(prefix, "bias_poly_rad_s_per_c", &self.bias_poly_rad_s_per_c)?;
         finite_rows(prefix, "scale_poly_ppm_per_c", &self.scale_poly_ppm_per_c)?;
         finite_all(
@@ -156,7 +156,7 @@ pub struct ThermalErrors {
 impl ThermalErrors {
     /// Errors of the IMU described by `cfg`, whose temperature is `t0_c` now.
     /// The hysteresis state starts between branches (z = 0).
-    pub fn new(cfg: &ThermalConfig, t0_c: f64) -> Self {
+    pub fn new(cfg: &ThermalParams, t0_c: f64) -> Self {
         Self {
             t_ref_c: cfg.t_ref_c,
             inv_half_width: 2.0 / cfg.hysteresis_width_c,

@@ -1,6 +1,6 @@
 //! IMU temperature: thermal dynamics, the on-board temperature sensor,
 //! temperature-dependent sensor errors, thermal-chamber calibration and
-//! compensation (issue 4; equations and parameters in docs/arch-thermal.md).
+//! compensation (equations and parameters in docs/arch-thermal.md).
 //!
 //! Data flow each step (DESIGN.md §4):
 //!
@@ -12,27 +12,42 @@
 //!
 //! The compensation only ever sees `T_meas`; the errors only ever see the truth.
 //! [`ThermalStage`] bundles the first three stages for the closed loop.
+//!
+//! Modules, each one model: `model` (dynamics), `sensor` (temperature
+//! sensor), `errors` (temperature → bias, scale factor), `compensation` (the
+//! table and its inverse of the sensor equation), `chamber` (the simulated
+//! thermal-chamber run), `fit` (least squares → table with covariance),
+//! `calibration` (where the compensation table comes from: chamber + fit,
+//! truth or a given table). A [`ThermalConfig`] is checked once, by
+//! [`ThermalConfig::params`]; every run-time constructor takes the
+//! resulting [`ThermalParams`].
 
 pub mod calibration;
+pub mod chamber;
 pub mod compensation;
 pub mod errors;
+pub mod fit;
 pub mod model;
 pub mod sensor;
 
 pub use calibration::{
-    calibrate, calibrate_with, run_chamber, run_chamber_with, CalibrationResult, ChamberConfig,
-    ChamberData, ChamberProfile, ChamberSensor, SensorFit,
+    calibrate, calibrate_with, CompensationConfig, CompensationParams, CompensationSource,
 };
-pub use compensation::{
-    CompensationConfig, CompensationSource, CompensationTable, Compensator, SensorPolys,
+pub use chamber::{
+    run_chamber, run_chamber_with, ChamberConfig, ChamberData, ChamberParams, ChamberProfile,
+    ChamberSensor,
 };
+pub use compensation::{CompensationTable, Compensator, SensorPolys};
 pub use errors::{AccelThermalConfig, GyroThermalConfig, ThermalErrors};
+pub use fit::{AxisFit, CalibrationResult, SensorFit};
 pub use model::{ThermalModel, ThermalModelConfig};
 pub use sensor::{TempSensor, TempSensorConfig};
 
+use crate::attitude::V3;
 use crate::error::{Error, Result};
 use crate::imu::SensorPerturbation;
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Serialize, Serializer};
+use std::ops::Deref;
 
 /// The flight the `thesis` preset's coefficients are set for: (time s,
 /// altitude m) breakpoints, linear in between — 10 min on the ground, climb at
@@ -88,7 +103,7 @@ impl ThermalConfig {
     /// ≈ 0.2 mg/°C is typical of MEMS accelerometers (Bosch BMI088 datasheet:
     /// offset TCO ≤ 0.2 mg/K); the gyro figures are navigation grade
     /// (≈ 7e-4 °/h/°C). Scale factor 5 ppm/°C on every axis (it adds ~3 % to the
-    /// z range through g). Final tuning comes with the closed loop (issue 4).
+    /// z range through g).
     pub fn thesis() -> Self {
         let post_a = [0.014_649, 0.024_414, 0.012_878];
         let post_g = [2.4e-8, 2.7e-8, 5e-9];
@@ -144,8 +159,14 @@ impl ThermalConfig {
         }
     }
 
-    /// Check ranges; errors name the key under `prefix` (e.g. `imu.thermal`).
-    pub fn validate(&self, prefix: &str) -> Result<()> {
+    /// Check ranges — the one check of a thermal configuration — and wrap
+    /// the result; errors name the key under `prefix` (e.g. `thermal`).
+    pub fn params(&self, prefix: &str) -> Result<ThermalParams> {
+        self.validate(prefix)?;
+        Ok(ThermalParams { cfg: self.clone() })
+    }
+
+    fn validate(&self, prefix: &str) -> Result<()> {
         finite(prefix, "t_ref_c", self.t_ref_c)?;
         positive(prefix, "hysteresis_width_c", self.hysteresis_width_c)?;
         self.model.validate(&join(prefix, "model"))?;
@@ -154,13 +175,45 @@ impl ThermalConfig {
         self.gyro.validate(&join(prefix, "gyro"))?;
         Ok(())
     }
+}
+
+/// A validated [`ThermalConfig`], made only by [`ThermalConfig::params`]:
+/// what the thermal model, sensor, errors, stage and chamber are built from.
+/// Reads as the configuration (`Deref`) and serialises as it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ThermalParams {
+    cfg: ThermalConfig,
+}
+
+impl Deref for ThermalParams {
+    type Target = ThermalConfig;
+    fn deref(&self) -> &ThermalConfig {
+        &self.cfg
+    }
+}
+
+impl Serialize for ThermalParams {
+    fn serialize<S: Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        self.cfg.serialize(s)
+    }
+}
+
+impl ThermalParams {
+    /// A named preset (see [`ThermalConfig::preset`]), validated.
+    pub fn preset(name: &str) -> Result<Self> {
+        ThermalConfig::preset(name)?.params("thermal")
+    }
 
     /// Parse from a TOML table (deny unknown keys) and validate; errors name
     /// the key path below `prefix`.
     pub fn from_toml_value(value: toml::Value, prefix: &str) -> Result<Self> {
-        let cfg: Self = crate::scenario::from_toml_value(value, prefix)?;
-        cfg.validate(prefix)?;
-        Ok(cfg)
+        let cfg: ThermalConfig = crate::scenario::from_toml_value(value, prefix)?;
+        cfg.params(prefix)
+    }
+
+    /// The configuration these parameters were validated from.
+    pub fn config(&self) -> &ThermalConfig {
+        &self.cfg
     }
 }
 
@@ -188,11 +241,10 @@ pub struct ThermalOutput {
 impl ThermalStage {
     /// Build at the initial altitude; `dt_s` is the simulation step. The sensor
     /// noise comes from `rng::stream(seed, run, "thermal.sensor")`.
-    pub fn new(cfg: &ThermalConfig, dt_s: f64, alt0_m: f64, seed: u64, run: u64) -> Result<Self> {
-        cfg.validate("thermal")?;
-        let model = ThermalModel::new(&cfg.model, dt_s, alt0_m)?;
-        let sensor = TempSensor::new(&cfg.sensor, dt_s, model.temp_c(), seed, run)?;
-        let errors = ThermalErrors::new(cfg, model.temp_c());
+    pub fn new(p: &ThermalParams, dt_s: f64, alt0_m: f64, seed: u64, run: u64) -> Result<Self> {
+        let model = ThermalModel::new(p, dt_s, alt0_m)?;
+        let sensor = TempSensor::new(p, dt_s, model.temp_c(), seed, run)?;
+        let errors = ThermalErrors::new(p, model.temp_c());
         Ok(Self {
             model,
             sensor,
@@ -225,6 +277,59 @@ impl ThermalStage {
             perturbation,
         }
     }
+}
+
+/// The thermal stages' outputs along an altitude profile, one entry per step.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ThermalSeries {
+    /// True IMU temperature, °C.
+    pub temp_c: Vec<f64>,
+    /// On-board temperature reading, °C.
+    pub temp_meas_c: Vec<f64>,
+    /// dT/dt, °C/s.
+    pub dtdt_c_s: Vec<f64>,
+    /// Ambient air temperature, °C.
+    pub ambient_c: Vec<f64>,
+    /// Temperature-dependent errors per step.
+    pub accel_bias_m_s2: Vec<V3>,
+    pub accel_scale: Vec<V3>,
+    pub gyro_bias_rad_s: Vec<V3>,
+    pub gyro_scale: Vec<V3>,
+}
+
+/// Run a [`ThermalStage`] powered on at `alt_m[0]` through the altitude
+/// profile `alt_m` (one step of `dt_s` per entry, geometric m).
+pub fn thermal_series(
+    p: &ThermalParams,
+    alt_m: &[f64],
+    dt_s: f64,
+    seed: u64,
+    run: u64,
+) -> Result<ThermalSeries> {
+    let Some(&alt0) = alt_m.first() else {
+        return Err(Error::input("alt_m: empty"));
+    };
+    let mut stage = ThermalStage::new(p, dt_s, alt0, seed, run)?;
+    let n = alt_m.len();
+    let mut s = ThermalSeries {
+        temp_c: Vec::with_capacity(n),
+        temp_meas_c: Vec::with_capacity(n),
+        dtdt_c_s: Vec::with_capacity(n),
+        ambient_c: Vec::with_capacity(n),
+        ..Default::default()
+    };
+    for &h in alt_m {
+        let o = stage.step(h);
+        s.temp_c.push(o.temp_c);
+        s.temp_meas_c.push(o.temp_meas_c);
+        s.dtdt_c_s.push(o.dtdt_c_s);
+        s.ambient_c.push(stage.model.ambient_c());
+        s.accel_bias_m_s2.push(o.perturbation.accel_bias_m_s2);
+        s.accel_scale.push(o.perturbation.accel_scale);
+        s.gyro_bias_rad_s.push(o.perturbation.gyro_bias_rad_s);
+        s.gyro_scale.push(o.perturbation.gyro_scale);
+    }
+    Ok(s)
 }
 
 // ---- config helpers (shared by the thermal configs) ----

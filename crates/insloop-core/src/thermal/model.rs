@@ -31,7 +31,7 @@
 //!
 //! which, with S settled, is T⁺ = T_target + (T − T_target)·e^{−Δt/τ}.
 
-use super::{finite, non_negative, positive};
+use super::{finite, non_negative, positive, ThermalParams};
 use crate::environment::atmosphere::Isa;
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
@@ -66,7 +66,7 @@ impl Default for ThermalModelConfig {
 }
 
 impl ThermalModelConfig {
-    pub fn validate(&self, prefix: &str) -> Result<()> {
+    pub(super) fn validate(&self, prefix: &str) -> Result<()> {
         if let Some(t) = self.start_temp_c {
             finite(prefix, "start_temp_c", t)?;
             if !(-100.0..=200.0).contains(&t) {
@@ -107,14 +107,14 @@ pub struct ThermalModel {
 
 impl ThermalModel {
     /// Power on at altitude `alt0_m` (ambient from the ISA + day offset).
-    pub fn new(cfg: &ThermalModelConfig, dt_s: f64, alt0_m: f64) -> Result<Self> {
-        let isa = Self::isa_of(cfg);
-        Self::with_ambient(cfg, dt_s, isa.temperature_k(alt0_m) - ZERO_C_K)
+    pub fn new(p: &ThermalParams, dt_s: f64, alt0_m: f64) -> Result<Self> {
+        let isa = Self::isa_of(&p.model);
+        Self::with_ambient(p, dt_s, isa.temperature_k(alt0_m) - ZERO_C_K)
     }
 
     /// Power on in air at `ambient_c` (used by the thermal chamber).
-    pub fn with_ambient(cfg: &ThermalModelConfig, dt_s: f64, ambient_c: f64) -> Result<Self> {
-        cfg.validate("thermal.model")?;
+    pub fn with_ambient(p: &ThermalParams, dt_s: f64, ambient_c: f64) -> Result<Self> {
+        let cfg = &p.model;
         if !(dt_s.is_finite() && dt_s > 0.0) {
             return Err(Error::config("dt_s", format!("must be > 0, got {dt_s}")));
         }

@@ -10,7 +10,7 @@
 //! temperature-sensor die; q is the LSB (e.g. 1/256 °C for the BMI088 /
 //! ICM-42688 temperature registers).
 
-use super::non_negative;
+use super::{non_negative, ThermalParams};
 use crate::error::{Error, Result};
 use crate::rng::{self, StreamRng};
 use rand::Rng;
@@ -45,7 +45,7 @@ impl Default for TempSensorConfig {
 }
 
 impl TempSensorConfig {
-    pub fn validate(&self, prefix: &str) -> Result<()> {
+    pub(super) fn validate(&self, prefix: &str) -> Result<()> {
         non_negative(prefix, "noise_c", self.noise_c)?;
         non_negative(prefix, "resolution_c", self.resolution_c)?;
         non_negative(prefix, "lag_s", self.lag_s)?;
@@ -74,18 +74,13 @@ impl TempSensor {
     pub const STREAM: &'static str = "thermal.sensor";
 
     /// A sensor at temperature `t0_c` (its lag state settled there).
-    pub fn new(cfg: &TempSensorConfig, dt_s: f64, t0_c: f64, seed: u64, run: u64) -> Result<Self> {
-        Self::with_stream(cfg, dt_s, t0_c, rng::stream(seed, run, Self::STREAM))
+    pub fn new(p: &ThermalParams, dt_s: f64, t0_c: f64, seed: u64, run: u64) -> Result<Self> {
+        Self::with_stream(p, dt_s, t0_c, rng::stream(seed, run, Self::STREAM))
     }
 
     /// As [`TempSensor::new`] with an explicit random stream (the chamber uses its own).
-    pub fn with_stream(
-        cfg: &TempSensorConfig,
-        dt_s: f64,
-        t0_c: f64,
-        rng: StreamRng,
-    ) -> Result<Self> {
-        cfg.validate("thermal.sensor")?;
+    pub fn with_stream(p: &ThermalParams, dt_s: f64, t0_c: f64, rng: StreamRng) -> Result<Self> {
+        let cfg = &p.sensor;
         if !(dt_s.is_finite() && dt_s > 0.0) {
             return Err(Error::config("dt_s", format!("must be > 0, got {dt_s}")));
         }
