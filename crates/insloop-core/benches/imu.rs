@@ -52,7 +52,7 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("imu");
     g.throughput(Throughput::Elements(N));
     g.bench_function("step_rates_all_terms_100hz", |b| {
-        let mut imu = Imu::new(&cfg, 100.0, 1, 0).unwrap();
+        let mut imu = Imu::new(&cfg.params("imu").unwrap(), 100.0, 1, 0).unwrap();
         b.iter(|| {
             let mut acc = V3::zeros();
             for _ in 0..N {
@@ -62,7 +62,7 @@ fn bench(c: &mut Criterion) {
         })
     });
     g.bench_function("step_increments_all_terms_100hz", |b| {
-        let mut imu = Imu::new(&cfg, 100.0, 1, 0).unwrap();
+        let mut imu = Imu::new(&cfg.params("imu").unwrap(), 100.0, 1, 0).unwrap();
         let (dw, df) = (w * 0.01, f * 0.01);
         b.iter(|| {
             let mut acc = V3::zeros();
@@ -75,7 +75,8 @@ fn bench(c: &mut Criterion) {
         })
     });
     g.bench_function("step_rates_thesis_100hz", |b| {
-        let mut imu = Imu::new(&ImuConfig::preset("thesis").unwrap(), 100.0, 1, 0).unwrap();
+        let thesis = ImuConfig::preset("thesis").unwrap().params("imu").unwrap();
+        let mut imu = Imu::new(&thesis, 100.0, 1, 0).unwrap();
         b.iter(|| {
             let mut acc = V3::zeros();
             for _ in 0..N {

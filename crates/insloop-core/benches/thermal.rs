@@ -10,6 +10,7 @@ use std::hint::black_box;
 
 fn bench_thermal(c: &mut Criterion) {
     let cfg = ThermalConfig::thesis();
+    let params = cfg.params("thermal").unwrap();
     let table = CompensationTable::from_truth(&cfg);
     let dt = 0.01;
     let n = 10_000u64;
@@ -47,7 +48,7 @@ fn bench_thermal(c: &mut Criterion) {
     g.bench_function(
         "all stages, thesis preset (10 Hz temperature register)",
         |b| {
-            let mut stage = ThermalStage::new(&cfg, dt, 0.0, 1, 0).unwrap();
+            let mut stage = ThermalStage::new(&params, dt, 0.0, 1, 0).unwrap();
             let mut comp = Compensator::new(&table, true);
             let mut alt = 0.0;
             b.iter(|| {
@@ -69,7 +70,7 @@ fn bench_thermal(c: &mut Criterion) {
     g.bench_function(
         "model+errors only (no sensor noise, no compensation)",
         |b| {
-            let mut stage = ThermalStage::new(&cfg, dt, 0.0, 1, 0).unwrap();
+            let mut stage = ThermalStage::new(&params, dt, 0.0, 1, 0).unwrap();
             let mut alt = 0.0;
             b.iter(|| {
                 let mut acc = V3::zeros();
@@ -84,7 +85,7 @@ fn bench_thermal(c: &mut Criterion) {
     );
 
     g.bench_function("sensor only", |b| {
-        let mut stage = ThermalStage::new(&cfg, dt, 0.0, 1, 0).unwrap();
+        let mut stage = ThermalStage::new(&params, dt, 0.0, 1, 0).unwrap();
         let mut t = 20.0;
         b.iter(|| {
             let mut acc = 0.0;
@@ -118,7 +119,7 @@ fn bench_thermal(c: &mut Criterion) {
     g.bench_function(
         "thermal stages every 10th sample, compensation every sample",
         |b| {
-            let mut stage = ThermalStage::new(&cfg, 10.0 * dt, 0.0, 1, 0).unwrap();
+            let mut stage = ThermalStage::new(&params, 10.0 * dt, 0.0, 1, 0).unwrap();
             let mut comp = Compensator::new(&table, true);
             let mut alt = 0.0;
             let mut o = stage.step(0.0);
@@ -143,7 +144,7 @@ fn bench_thermal(c: &mut Criterion) {
     let mut sensor_held = cfg.clone();
     sensor_held.sensor.period_s = 0.0; // a new noisy reading every step
     g.bench_function("all stages, temperature read every step", |b| {
-        let mut stage = ThermalStage::new(&sensor_held, dt, 0.0, 1, 0).unwrap();
+        let mut stage = ThermalStage::new(&sensor_held.params("thermal").unwrap(), dt, 0.0, 1, 0).unwrap();
         let mut comp = Compensator::new(&table, true);
         let mut alt = 0.0;
         b.iter(|| {

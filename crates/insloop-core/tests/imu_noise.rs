@@ -15,7 +15,7 @@ const P: SensorPerturbation = SensorPerturbation {
 
 /// Error records (gyro, accel) of a static IMU, n samples × 3 axes each.
 fn record(cfg: &ImuConfig, rate: f64, n: usize, seed: u64, run: u64) -> [Vec<Vec<f64>>; 2] {
-    let mut imu = Imu::new(cfg, rate, seed, run).unwrap();
+    let mut imu = Imu::new(&cfg.params("imu").unwrap(), rate, seed, run).unwrap();
     let mut g: Vec<Vec<f64>> = (0..3).map(|_| Vec::with_capacity(n)).collect();
     let mut a: Vec<Vec<f64>> = (0..3).map(|_| Vec::with_capacity(n)).collect();
     for _ in 0..n {
@@ -133,7 +133,7 @@ fn white_noise_is_discretised_for_the_rate_and_for_increments() {
             let s = var(&a[j]).sqrt() / (n_acc / dt.sqrt());
             assert!((s - 1.0).abs() < tol, "accel rate {rate}: {s}");
         }
-        let mut imu = Imu::new(&c, rate, 9, 0).unwrap();
+        let mut imu = Imu::new(&c.params("imu").unwrap(), rate, 9, 0).unwrap();
         let x: Vec<f64> = (0..n)
             .map(|_| {
                 imu.step_increments(&V3::zeros(), &V3::zeros(), &P)
@@ -223,7 +223,7 @@ fn per_run_turn_on_bias_spread_matches_its_sigma() {
     let m = 400;
     let (mut b, mut k) = (Vec::new(), Vec::new());
     for run in 0..m {
-        let imu = Imu::new(&c, 100.0, 77, run).unwrap();
+        let imu = Imu::new(&c.params("imu").unwrap(), 100.0, 77, run).unwrap();
         b.push(imu.gyro.bias.y);
         k.push(imu.accel.scale.z);
     }

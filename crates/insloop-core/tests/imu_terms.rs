@@ -3,14 +3,14 @@
 //! quantisation, saturation and the configuration interface.
 
 use insloop_core::attitude::V3;
-use insloop_core::imu::{Axes, Imu, ImuConfig, SensorPerturbation};
+use insloop_core::imu::{Axes, Imu, ImuConfig, ImuParams, SensorPerturbation};
 use insloop_core::Error;
 
 const DEG_H: f64 = std::f64::consts::PI / 180.0 / 3600.0;
 const G0: f64 = 9.80665;
 
 fn imu(cfg: &ImuConfig) -> Imu {
-    Imu::new(cfg, 100.0, 7, 0).unwrap()
+    Imu::new(&cfg.params("imu").unwrap(), 100.0, 7, 0).unwrap()
 }
 
 fn close(a: &V3, b: &V3, tol: f64) {
@@ -164,8 +164,8 @@ fn increments_carry_the_same_deterministic_errors() {
     c.accel.cross_axis_skew_mrad = Axes::from([1.0, 2.0, 3.0]);
     let rate = 200.0;
     let dt = 1.0 / rate;
-    let mut r = Imu::new(&c, rate, 3, 0).unwrap();
-    let mut i = Imu::new(&c, rate, 3, 0).unwrap();
+    let mut r = Imu::new(&c.params("imu").unwrap(), rate, 3, 0).unwrap();
+    let mut i = Imu::new(&c.params("imu").unwrap(), rate, 3, 0).unwrap();
     let orate = r.step_rates(&W, &F, &NONE);
     let oinc = i.step_increments(&(W * dt), &(F * dt), &NONE);
     close(&oinc.gyro, &(orate.gyro * dt), 1e-17);
@@ -237,9 +237,9 @@ fn saturation_clamps_to_range() {
 #[test]
 fn per_run_draws_differ_between_runs_and_repeat_within_a_run() {
     let c = ImuConfig::preset("tactical").unwrap();
-    let a = Imu::new(&c, 100.0, 5, 0).unwrap();
-    let b = Imu::new(&c, 100.0, 5, 0).unwrap();
-    let d = Imu::new(&c, 100.0, 5, 1).unwrap();
+    let a = Imu::new(&c.params("imu").unwrap(), 100.0, 5, 0).unwrap();
+    let b = Imu::new(&c.params("imu").unwrap(), 100.0, 5, 0).unwrap();
+    let d = Imu::new(&c.params("imu").unwrap(), 100.0, 5, 1).unwrap();
     assert_eq!(a.gyro.bias, b.gyro.bias);
     assert_eq!(a.accel.cross, b.accel.cross);
     assert_ne!(a.gyro.bias, d.gyro.bias);
@@ -254,7 +254,7 @@ fn over(s: &str) -> toml::Table {
 }
 
 fn config_err(preset: &str, s: &str) -> (String, String) {
-    match ImuConfig::from_preset_with_overrides(preset, &over(s), "imu") {
+    match ImuParams::from_preset_with_overrides(preset, &over(s), "imu") {
         Err(Error::Config { key, message }) => (key, message),
         other => panic!("expected a config error, got {other:?}"),
     }
@@ -267,7 +267,7 @@ fn every_preset_validates_and_round_trips() {
         c.validate("imu").unwrap();
         let back = ImuConfig::from_preset_with_overrides("ideal", &c.to_toml(), "imu").unwrap();
         assert_eq!(back, c, "{name}");
-        Imu::new(&c, 100.0, 1, 0).unwrap();
+        Imu::new(&c.params("imu").unwrap(), 100.0, 1, 0).unwrap();
     }
     assert!(matches!(
         ImuConfig::preset("bogus"),
@@ -364,7 +364,7 @@ fn config_errors_name_the_key() {
         o => panic!("{o:?}"),
     };
     assert_eq!(k, "imu.preset");
-    assert!(Imu::new(&ImuConfig::default(), 0.0, 1, 0).is_err());
+    assert!(Imu::new(&ImuConfig::default().params("imu").unwrap(), 0.0, 1, 0).is_err());
 }
 
 #[test]

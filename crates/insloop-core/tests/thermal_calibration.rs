@@ -3,7 +3,9 @@
 
 mod common;
 
-use insloop_core::thermal::calibration::{calibrate, position_c_nb};
+use common::thermal::{cp, tp};
+use insloop_core::thermal::chamber::position_c_nb;
+use insloop_core::thermal::calibrate;
 use insloop_core::thermal::{ChamberConfig, ChamberProfile, ThermalConfig};
 
 /// A third-order IMU with constant bias and scale terms on every axis.
@@ -85,7 +87,7 @@ fn val_calibration_recovers_coefficients_within_reported_uncertainty() {
     let truth = truth(&t, &c);
     let (mut inside, mut total, mut z2) = (0usize, 0usize, 0.0);
     for trial in 0..200 {
-        let r = calibrate(&t, &c, 2024, trial).unwrap();
+        let r = calibrate(&tp(&t), &cp(&c), 2024, trial).unwrap();
         let tab = &r.table;
         let est = [
             (
@@ -146,9 +148,9 @@ fn ramp_profile_fits_and_lag_shows_in_the_residual() {
     // Sample-and-hold is a lag too (Δt/2 on average): read every step.
     t.sensor.period_s = 0.0;
     t.sensor.lag_s = 0.0;
-    let clean = calibrate(&t, &c, 1, 0).unwrap();
+    let clean = calibrate(&tp(&t), &cp(&c), 1, 0).unwrap();
     t.sensor.lag_s = 60.0;
-    let lagged = calibrate(&t, &c, 1, 0).unwrap();
+    let lagged = calibrate(&tp(&t), &cp(&c), 1, 0).unwrap();
     for i in 0..3 {
         let tr = t.accel.bias_poly_m_s2_per_c[i][0];
         let e = clean.table.accel_bias_poly_m_s2[i][1];
@@ -173,17 +175,16 @@ fn ramp_profile_fits_and_lag_shows_in_the_residual() {
 /// Bad chamber input fails with the key named, not a panic.
 #[test]
 fn chamber_errors_name_the_key() {
-    let t = imu();
     let c = ChamberConfig {
         soak_temps_c: vec![10.0, 20.0],
         ..small_chamber()
     };
-    let e = calibrate(&t, &c, 0, 0).unwrap_err().to_string();
+    let e = c.params("chamber").unwrap_err().to_string();
     assert!(e.starts_with("chamber.soak_temps_c"), "{e}");
     let c = ChamberConfig {
         positions: 4,
         ..small_chamber()
     };
-    let e = calibrate(&t, &c, 0, 0).unwrap_err().to_string();
+    let e = c.params("chamber").unwrap_err().to_string();
     assert!(e.starts_with("chamber.positions"), "{e}");
 }

@@ -4,7 +4,8 @@
 mod common;
 
 use insloop_core::attitude::V3;
-use insloop_core::thermal::calibration::calibrate;
+use common::thermal::{cp, tp};
+use insloop_core::thermal::calibrate;
 use insloop_core::thermal::{
     ChamberConfig, CompensationTable, Compensator, ThermalConfig, ThermalErrors, ThermalStage,
 };
@@ -35,7 +36,7 @@ fn errors_follow_the_stated_model() {
     t.accel.dtdt_bias_m_s2_per_c_s = [0.1, 0.0, 0.0];
     t.accel.hysteresis_m_s2 = [0.004, 0.0, 0.0];
     t.hysteresis_width_c = 2.0;
-    let mut e = ThermalErrors::new(&t, 25.0);
+    let mut e = ThermalErrors::new(&tp(&t), 25.0);
     let p = e.step(31.0, 0.0); // 6 °C of heating: z = +1
     let x: f64 = 6.0;
     let c = t.accel.bias_poly_m_s2_per_c[1];
@@ -71,7 +72,7 @@ fn compensation_inverts_the_measurement_model() {
     let t = imu();
     let table = CompensationTable::from_truth(&t);
     let mut comp = Compensator::new(&table, true);
-    let e = ThermalErrors::new(&t, 40.0);
+    let e = ThermalErrors::new(&tp(&t), 40.0);
     let p = e.eval(40.0, 0.0);
     let w = V3::new(0.1, -0.2, 0.3);
     let f = V3::new(1.0, -2.0, -9.8);
@@ -103,7 +104,7 @@ fn compensation_inverts_the_measurement_model() {
 /// compensation with `table`, and whether the IMU was cooling.
 fn fly(t: &ThermalConfig, table: &CompensationTable) -> Vec<([f64; 6], [f64; 6], f64)> {
     let dt = 0.01;
-    let mut stage = ThermalStage::new(t, dt, 0.0, 11, 0).unwrap();
+    let mut stage = ThermalStage::new(&tp(t), dt, 0.0, 11, 0).unwrap();
     let mut comp = Compensator::new(table, true);
     let w = V3::new(0.0, 4.2e-5, -0.05);
     let f = V3::new(0.3, -0.2, -9.81);
@@ -162,9 +163,9 @@ fn peak(v: &[([f64; 6], [f64; 6], f64)], axis: usize, after: bool, cooling_only:
 fn val_compensation_cuts_temperature_error_tenfold_with_matching_order() {
     let t = imu();
     let c = chamber();
-    let cal = calibrate(&t, &c, 5, 0).unwrap();
+    let cal = calibrate(&tp(&t), &cp(&c), 5, 0).unwrap();
     let mut comp = Compensator::new(&cal.table, true);
-    let e = ThermalErrors::new(&t, 25.0);
+    let e = ThermalErrors::new(&tp(&t), 25.0);
     // (a) operating range: chamber air −10…40 °C + 15 °C self-heating.
     let (lo, hi) = (-10.0 + 15.0, 40.0 + 15.0);
     let f = V3::new(9.81, -9.81, 9.81);
@@ -216,11 +217,11 @@ fn val_compensation_cuts_temperature_error_tenfold_with_matching_order() {
 fn val_compensation_residual_is_at_the_hysteresis_level() {
     let h = 0.004;
     let mut t = imu();
-    let cal_clean = calibrate(&t, &chamber(), 5, 0).unwrap();
+    let cal_clean = calibrate(&tp(&t), &cp(&chamber()), 5, 0).unwrap();
     let clean = fly(&t, &cal_clean.table);
     t.accel.hysteresis_m_s2 = [h; 3];
     t.hysteresis_width_c = 1.0;
-    let cal = calibrate(&t, &chamber(), 5, 0).unwrap();
+    let cal = calibrate(&tp(&t), &cp(&chamber()), 5, 0).unwrap();
     let rec = fly(&t, &cal.table);
     for ax in 0..3 {
         let resid = peak(&rec, ax, true, true);

@@ -3,27 +3,28 @@
 
 use insloop_core::scenario::from_toml;
 use insloop_core::thermal::{
-    CompensationConfig, CompensationTable, ThermalConfig, ThermalStage, THESIS_REFERENCE_FLIGHT,
+    CompensationConfig, CompensationTable, ThermalConfig, ThermalParams, ThermalStage,
+    THESIS_REFERENCE_FLIGHT,
 };
 
 #[test]
 fn unknown_and_bad_keys_are_named_with_their_path() {
     let v: toml::Value = toml::from_str("[model]\ntau = 5.0\n").unwrap();
-    let e = ThermalConfig::from_toml_value(v, "imu.thermal")
+    let e = ThermalParams::from_toml_value(v, "imu.thermal")
         .unwrap_err()
         .to_string();
     assert!(e.starts_with("imu.thermal.model"), "{e}");
     assert!(e.contains("tau"), "{e}");
 
     let v: toml::Value = toml::from_str("[model]\ntau_s = -5.0\n").unwrap();
-    let e = ThermalConfig::from_toml_value(v, "imu.thermal")
+    let e = ThermalParams::from_toml_value(v, "imu.thermal")
         .unwrap_err()
         .to_string();
     assert!(e.starts_with("imu.thermal.model.tau_s"), "{e}");
 
     let v: toml::Value =
         toml::from_str("[accel]\nbias_poly_m_s2_per_c = [[1, 2, 3], [1, 2], [0, 0, 0]]\n").unwrap();
-    let e = ThermalConfig::from_toml_value(v, "imu.thermal")
+    let e = ThermalParams::from_toml_value(v, "imu.thermal")
         .unwrap_err()
         .to_string();
     assert!(
@@ -32,7 +33,7 @@ fn unknown_and_bad_keys_are_named_with_their_path() {
     );
 
     let v: toml::Value = toml::from_str("[sensor]\nnoise_c = \"a lot\"\n").unwrap();
-    let e = ThermalConfig::from_toml_value(v, "t")
+    let e = ThermalParams::from_toml_value(v, "t")
         .unwrap_err()
         .to_string();
     assert!(e.starts_with("t.sensor.noise_c"), "{e}");
@@ -40,9 +41,10 @@ fn unknown_and_bad_keys_are_named_with_their_path() {
 
 #[test]
 fn presets_validate_and_thesis_has_errors() {
-    ThermalConfig::default().validate("t").unwrap();
+    ThermalConfig::default().params("t").unwrap();
     let t = ThermalConfig::preset("thesis").unwrap();
-    t.validate("t").unwrap();
+    t.params("t").unwrap();
+    assert_eq!(ThermalParams::preset("thesis").unwrap().config(), &t);
     assert!(t.accel.bias_poly_m_s2_per_c[1][0] > 0.0);
     assert!(ThermalConfig::preset("nope")
         .unwrap_err()
@@ -72,7 +74,8 @@ fn compensation_switch_needs_a_table_when_source_is_table() {
     let e = c.validate("compensation").unwrap_err().to_string();
     assert!(e.starts_with("compensation.table"), "{e}");
     let c: CompensationConfig = from_toml("enabled = false\n", "compensation").unwrap();
-    assert!(!c.build(&ThermalConfig::thesis(), 0, 0).unwrap().enabled());
+    let thesis = ThermalParams::preset("thesis").unwrap();
+    assert!(!c.build(&thesis, 0, 0).unwrap().enabled());
 }
 
 /// The `thesis` preset is set so that over its reference flight the range of
@@ -87,7 +90,7 @@ fn thesis_preset_reproduces_post_over_its_reference_flight() {
     let mut cfg = ThermalConfig::thesis();
     cfg.accel.dtdt_bias_m_s2_per_c_s = [0.0; 3];
     let dt = 0.01;
-    let mut stage = ThermalStage::new(&cfg, dt, 0.0, 0, 0).unwrap();
+    let mut stage = ThermalStage::new(&cfg.params("thermal").unwrap(), dt, 0.0, 0, 0).unwrap();
     let alt = |t: f64| {
         let w = THESIS_REFERENCE_FLIGHT;
         let i = w.windows(2).position(|p| t < p[1].0).unwrap_or(w.len() - 2);

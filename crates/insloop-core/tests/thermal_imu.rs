@@ -10,7 +10,7 @@ mod common;
 
 use insloop_core::attitude::{M3, V3};
 use insloop_core::imu::{Axes, Imu, ImuConfig, SensorPerturbation};
-use insloop_core::thermal::calibration::CHAMBER_IMU_SESSION;
+use insloop_core::thermal::chamber::CHAMBER_IMU_SESSION;
 use insloop_core::thermal::{
     calibrate_with, ChamberConfig, ChamberSensor, CompensationConfig, CompensationSource,
     CompensationTable, Compensator, ThermalConfig, ThermalStage,
@@ -82,9 +82,10 @@ fn exact_inversion(imu_cfg: &ImuConfig) -> (f64, f64) {
     let rate_hz = 100.0;
     let dt = 1.0 / rate_hz;
     let span = 1200.0;
-    let mut stage = ThermalStage::new(&thermal, dt, 0.0, 7, 0).unwrap();
-    let mut imu_r = Imu::new(imu_cfg, rate_hz, 7, 0).unwrap();
-    let mut imu_i = Imu::new(imu_cfg, rate_hz, 7, 0).unwrap();
+    let mut stage = ThermalStage::new(&thermal.params("thermal").unwrap(), dt, 0.0, 7, 0).unwrap();
+    let imu_p = imu_cfg.params("imu").unwrap();
+    let mut imu_r = Imu::new(&imu_p, rate_hz, 7, 0).unwrap();
+    let mut imu_i = Imu::new(&imu_p, rate_hz, 7, 0).unwrap();
     let table = exact_table(&thermal, &imu_r);
     let mut comp = Compensator::new(&table, true);
     let (mg, ma) = (imu_r.gyro.cross, imu_r.accel.cross);
@@ -201,7 +202,8 @@ fn val_thesis_chamber_calibration_cuts_thermal_accel_error_tenfold() {
     // thermal-gradient term (∝ dT/dt) is by design beyond it, so it is off.
     let mut thermal = ThermalConfig::thesis();
     thermal.accel.dtdt_bias_m_s2_per_c_s = [0.0; 3];
-    let imu_cfg = ImuConfig::preset("thesis").unwrap();
+    let thermal = thermal.params("thermal").unwrap();
+    let imu_p = ImuConfig::preset("thesis").unwrap().params("imu").unwrap();
     let comp_cfg = CompensationConfig {
         enabled: true,
         source: CompensationSource::Chamber,
@@ -212,14 +214,16 @@ fn val_thesis_chamber_calibration_cuts_thermal_accel_error_tenfold() {
         },
     };
     let mut comp = comp_cfg
-        .build_with(&thermal, ChamberSensor::Imu(&imu_cfg), seed, run)
+        .params("compensation")
+        .unwrap()
+        .build_with(&thermal, ChamberSensor::Imu(&imu_p), seed, run)
         .unwrap();
     let rate_hz = 100.0;
     let dt = 1.0 / rate_hz;
     let span = 3600.0;
     let mut stage = ThermalStage::new(&thermal, dt, 0.0, seed, run).unwrap();
-    let mut imu = Imu::new(&imu_cfg, rate_hz, seed, run).unwrap();
-    let mut reference = Imu::new(&imu_cfg, rate_hz, seed, run).unwrap();
+    let mut imu = Imu::new(&imu_p, rate_hz, seed, run).unwrap();
+    let mut reference = Imu::new(&imu_p, rate_hz, seed, run).unwrap();
     let none = SensorPerturbation::default();
     // A tilted, stationary IMU: every accelerometer carries part of g.
     let f_b = V3::new(0.3, -0.4, -0.866) * 9.81;
@@ -284,13 +288,15 @@ fn chamber_with_the_imu_model_recovers_the_thesis_coefficients() {
     // thermal-gradient term (∝ dT/dt) is by design beyond it, so it is off.
     let mut thermal = ThermalConfig::thesis();
     thermal.accel.dtdt_bias_m_s2_per_c_s = [0.0; 3];
-    let imu_cfg = ImuConfig::preset("thesis").unwrap();
+    let thermal = thermal.params("thermal").unwrap();
+    let imu_p = ImuConfig::preset("thesis").unwrap().params("imu").unwrap();
     let chamber = ChamberConfig {
         order: 2,
         soak_dwell_s: 1500.0,
         ..ChamberConfig::default()
     };
-    let r = calibrate_with(&thermal, &chamber, ChamberSensor::Imu(&imu_cfg), 5, 0).unwrap();
+    let chamber_p = chamber.params("chamber").unwrap();
+    let r = calibrate_with(&thermal, &chamber_p, ChamberSensor::Imu(&imu_p), 5, 0).unwrap();
     assert_eq!(r.data.accel_bias0_m_s2, [0.00049; 3]);
     assert_eq!(r.data.accel_scale0, [0.0; 3]);
     let tab = &r.table;
@@ -311,9 +317,9 @@ fn chamber_with_the_imu_model_recovers_the_thesis_coefficients() {
         }
     }
     // Same (seed, run) → same table; the white-noise chamber differs.
-    let again = calibrate_with(&thermal, &chamber, ChamberSensor::Imu(&imu_cfg), 5, 0).unwrap();
+    let again = calibrate_with(&thermal, &chamber_p, ChamberSensor::Imu(&imu_p), 5, 0).unwrap();
     assert_eq!(again.table, r.table);
-    let white = calibrate_with(&thermal, &chamber, ChamberSensor::White, 5, 0).unwrap();
+    let white = calibrate_with(&thermal, &chamber_p, ChamberSensor::White, 5, 0).unwrap();
     assert_ne!(white.table, r.table);
     // The chamber's IMU is another power-on of the flight unit: same scale
     // factor and misalignment draws, own turn-on bias and noise.
@@ -321,7 +327,7 @@ fn chamber_with_the_imu_model_recovers_the_thesis_coefficients() {
         .unwrap()
         .params("imu")
         .unwrap();
-    let mut flight = Imu::from_params(&consumer, 100.0, 5, 0).unwrap();
+    let mut flight = Imu::new(&consumer, 100.0, 5, 0).unwrap();
     let mut bench = Imu::power_on(&consumer, 100.0, 5, 0, CHAMBER_IMU_SESSION).unwrap();
     assert_eq!(flight.accel.scale, bench.accel.scale);
     assert_eq!(flight.gyro.cross, bench.gyro.cross);
@@ -338,6 +344,7 @@ fn chamber_with_the_imu_model_recovers_the_thesis_coefficients() {
         accel_bias0_m_s2: [0.01, 0.0, 0.0],
         ..chamber
     };
-    let e = calibrate_with(&thermal, &bad, ChamberSensor::Imu(&imu_cfg), 5, 0).unwrap_err();
+    let bad = bad.params("chamber").unwrap();
+    let e = calibrate_with(&thermal, &bad, ChamberSensor::Imu(&imu_p), 5, 0).unwrap_err();
     assert!(e.to_string().starts_with("chamber.accel_bias0_m_s2"), "{e}");
 }

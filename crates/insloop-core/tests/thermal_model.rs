@@ -2,7 +2,9 @@
 //! U.S. Standard Atmosphere 1976.
 
 use insloop_core::environment::atmosphere::Isa;
-use insloop_core::thermal::{TempSensor, TempSensorConfig, ThermalModel, ThermalModelConfig};
+use insloop_core::thermal::{
+    TempSensor, TempSensorConfig, ThermalConfig, ThermalModel, ThermalModelConfig, ThermalParams,
+};
 
 /// The ambient the thermal model takes from the shared ISA, °C.
 fn isa_temperature_c(h_m: f64, day_offset_c: f64) -> f64 {
@@ -23,13 +25,31 @@ fn cfg(tau_s: f64, warmup_tau_s: f64, self_heating_c: f64, start: f64) -> Therma
     }
 }
 
+/// Checked parameters of an IMU with these dynamics (the rest default).
+fn with_model(model: &ThermalModelConfig) -> ThermalParams {
+    let t = ThermalConfig {
+        model: model.clone(),
+        ..ThermalConfig::default()
+    };
+    t.params("thermal").unwrap()
+}
+
+/// Checked parameters of an IMU with this temperature sensor.
+fn with_sensor(sensor: &TempSensorConfig) -> ThermalParams {
+    let t = ThermalConfig {
+        sensor: sensor.clone(),
+        ..ThermalConfig::default()
+    };
+    t.params("thermal").unwrap()
+}
+
 /// Step response of a first-order lag (Incropera & DeWitt 6th ed. eq. 5.6):
 /// T(t) = T∞ + (T0 − T∞) e^{−t/τ}, T∞ = T_ISA(0) + S = 15 + 10 °C. The
 /// discretisation is exact, so only round-off separates the two (1e-9 °C).
 #[test]
 fn val_first_order_step_matches_analytic_solution() {
     let (tau, dt) = (300.0, 0.01);
-    let mut m = ThermalModel::new(&cfg(tau, 0.0, 10.0, -5.0), dt, 0.0).unwrap();
+    let mut m = ThermalModel::new(&with_model(&cfg(tau, 0.0, 10.0, -5.0)), dt, 0.0).unwrap();
     let t_inf = 25.0;
     let mut worst: f64 = 0.0;
     let mut worst_rate: f64 = 0.0;
@@ -57,7 +77,7 @@ fn val_first_order_step_matches_analytic_solution() {
 fn val_warmup_transient_matches_analytic_solution() {
     for (tau, tau_w) in [(600.0, 120.0), (200.0, 200.0)] {
         let (dt, s_f, t0) = (0.05, 12.0, 15.0);
-        let mut m = ThermalModel::new(&cfg(tau, tau_w, s_f, t0), dt, 0.0).unwrap();
+        let mut m = ThermalModel::new(&with_model(&cfg(tau, tau_w, s_f, t0)), dt, 0.0).unwrap();
         let amb = isa_temperature_c(0.0, 0.0);
         let (x0, y0) = (t0 - amb - s_f, -s_f);
         let mut worst: f64 = 0.0;
@@ -89,7 +109,7 @@ fn val_isa_temperature_matches_us_standard_atmosphere_1976() {
         (15_000.0, 216.650),
     ] {
         // The thermal model's ambient at power-on and after a step there.
-        let mut m = ThermalModel::new(&cfg(600.0, 0.0, 0.0, 20.0), 0.1, z).unwrap();
+        let mut m = ThermalModel::new(&with_model(&cfg(600.0, 0.0, 0.0, 20.0)), 0.1, z).unwrap();
         let t = m.ambient_c() + 273.15;
         assert!((t - t_k).abs() < 1.5e-3, "Z = {z} m: {t} K vs {t_k} K");
         m.step(z);
@@ -98,7 +118,7 @@ fn val_isa_temperature_matches_us_standard_atmosphere_1976() {
     }
     let mut warm = cfg(600.0, 0.0, 0.0, 20.0);
     warm.day_offset_c = 7.5;
-    let hot = ThermalModel::new(&warm, 0.1, 1000.0).unwrap().ambient_c();
+    let hot = ThermalModel::new(&with_model(&warm), 0.1, 1000.0).unwrap().ambient_c();
     assert!((hot - isa_temperature_c(1000.0, 0.0) - 7.5).abs() < 1e-12);
 }
 
@@ -109,7 +129,7 @@ fn val_isa_temperature_matches_us_standard_atmosphere_1976() {
 #[test]
 fn val_temperature_follows_altitude_through_isa_lapse() {
     let (tau, dt, v, s_f) = (100.0, 0.1, 2.0, 8.0);
-    let mut m = ThermalModel::new(&cfg(tau, 0.0, s_f, 15.0 + s_f), dt, 0.0).unwrap();
+    let mut m = ThermalModel::new(&with_model(&cfg(tau, 0.0, s_f, 15.0 + s_f)), dt, 0.0).unwrap();
     let r = -0.0065 * v;
     let steps = (3000.0 / dt) as usize; // climb to 6 km
     let mut h = 0.0;
@@ -152,7 +172,7 @@ fn val_temperature_sensor_lag_noise_resolution() {
         lag_s: 3.0,
         period_s: 0.0,
     };
-    let mut s = TempSensor::new(&lag, dt, 0.0, 1, 0).unwrap();
+    let mut s = TempSensor::new(&with_sensor(&lag), dt, 0.0, 1, 0).unwrap();
     for k in 1..=3000 {
         let y = s.step(10.0);
         let exact = 10.0 * (1.0 - (-(k as f64) * dt / 3.0).exp());
@@ -164,7 +184,7 @@ fn val_temperature_sensor_lag_noise_resolution() {
         lag_s: 0.0,
         period_s: 0.0,
     };
-    let mut s = TempSensor::new(&noisy, dt, 20.0, 7, 3).unwrap();
+    let mut s = TempSensor::new(&with_sensor(&noisy), dt, 20.0, 7, 3).unwrap();
     let n = 100_000;
     let v: Vec<f64> = (0..n).map(|_| s.step(20.0) - 20.0).collect();
     let mean = v.iter().sum::<f64>() / n as f64;
@@ -177,7 +197,7 @@ fn val_temperature_sensor_lag_noise_resolution() {
         lag_s: 0.0,
         period_s: 0.1,
     };
-    let mut s = TempSensor::new(&quant, dt, 20.0, 7, 3).unwrap();
+    let mut s = TempSensor::new(&with_sensor(&quant), dt, 20.0, 7, 3).unwrap();
     let mut prev = s.reading_c();
     let mut changes = 0;
     for _ in 0..1000 {
@@ -201,7 +221,7 @@ fn val_temperature_sensor_lag_noise_resolution() {
 fn sensor_noise_is_keyed_by_seed_and_run() {
     let c = TempSensorConfig::default();
     let read = |seed, run| {
-        let mut s = TempSensor::new(&c, 0.01, 20.0, seed, run).unwrap();
+        let mut s = TempSensor::new(&with_sensor(&c), 0.01, 20.0, seed, run).unwrap();
         (0..100).map(|_| s.step(20.0)).collect::<Vec<_>>()
     };
     assert_eq!(read(3, 1), read(3, 1));

@@ -1,9 +1,10 @@
 //! Bindings of the IMU error model: presets, configuration merging and the
-//! corruption of ideal samples (the time loop runs in Rust, GIL released).
+//! corruption of ideal samples. The configuration is checked once, into
+//! [`ImuParams`]; the time loops are core functions (GIL released).
 
 use crate::errors::{bad_arg, to_py};
 use insloop_core::attitude::V3;
-use insloop_core::imu::{Imu, ImuConfig, SensorPerturbation, PRESETS};
+use insloop_core::imu::{Imu, ImuParams, PRESETS};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
@@ -104,15 +105,15 @@ fn table_to_dict<'py>(py: Python<'py>, t: &toml::Table) -> PyResult<Bound<'py, P
 
 /// The preset `preset` with `overrides` (a dict laid out as the `[imu]`
 /// scenario table) merged on top and validated.
-pub(crate) fn build_config(
+pub(crate) fn build_params(
     preset: &str,
     overrides: Option<&Bound<'_, PyDict>>,
-) -> PyResult<ImuConfig> {
+) -> PyResult<ImuParams> {
     let table = match overrides {
         Some(d) => dict_to_table("imu", d)?,
         None => toml::Table::new(),
     };
-    ImuConfig::from_preset_with_overrides(preset, &table, "imu").map_err(to_py)
+    ImuParams::from_preset_with_overrides(preset, &table, "imu").map_err(to_py)
 }
 
 /// Names of the built-in IMU presets.
@@ -130,11 +131,11 @@ fn imu_config<'py>(
     preset: &str,
     overrides: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let cfg = build_config(preset, overrides)?;
-    table_to_dict(py, &cfg.to_toml())
+    let p = build_params(preset, overrides)?;
+    table_to_dict(py, &p.to_toml())
 }
 
-fn rows3(name: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<f64>> {
+fn rows3(name: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<V3>> {
     let shape = a.shape();
     if shape[1] != 3 {
         return Err(bad_arg(format!(
@@ -142,16 +143,21 @@ fn rows3(name: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<f64>> {
             shape[0], shape[1]
         )));
     }
-    Ok(a.as_array().iter().copied().collect())
+    Ok(a.as_array()
+        .rows()
+        .into_iter()
+        .map(|r| V3::new(r[0], r[1], r[2]))
+        .collect())
 }
 
-fn n3<'py>(py: Python<'py>, v: Vec<f64>) -> PyResult<Bound<'py, PyAny>> {
-    let n = v.len() / 3;
-    Ok(PyArray1::from_vec(py, v).reshape([n, 3])?.into_any())
+fn n3<'py>(py: Python<'py>, v: Vec<V3>) -> PyResult<Bound<'py, PyAny>> {
+    let n = v.len();
+    let flat: Vec<f64> = v.iter().flat_map(|x| [x.x, x.y, x.z]).collect();
+    Ok(PyArray1::from_vec(py, flat).reshape([n, 3])?.into_any())
 }
 
-fn new_imu(cfg: &ImuConfig, rate_hz: f64, seed: u64, run: u64) -> PyResult<Imu> {
-    Imu::new(cfg, rate_hz, seed, run).map_err(to_py)
+fn new_imu(p: &ImuParams, rate_hz: f64, seed: u64, run: u64) -> PyResult<Imu> {
+    Imu::new(p, rate_hz, seed, run).map_err(to_py)
 }
 
 /// Corrupt ideal samples: `gyro_in` (N, 3) ω_ib^b rad/s and `accel_in` (N, 3)
@@ -171,34 +177,18 @@ fn imu_corrupt<'py>(
     run: u64,
     increments: bool,
 ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
-    let cfg = build_config(preset, overrides)?;
+    let p = build_params(preset, overrides)?;
     let g = rows3("gyro_in", &gyro_in)?;
     let a = rows3("accel_in", &accel_in)?;
     if g.len() != a.len() {
         return Err(bad_arg(format!(
             "gyro_in and accel_in must have the same number of rows, got {} and {}",
-            g.len() / 3,
-            a.len() / 3
+            g.len(),
+            a.len()
         )));
     }
-    let mut imu = new_imu(&cfg, rate_hz, seed, run)?;
-    let (go, ao) = py.detach(move || {
-        let pert = SensorPerturbation::default();
-        let mut go = Vec::with_capacity(g.len());
-        let mut ao = Vec::with_capacity(a.len());
-        for (gi, ai) in g.chunks_exact(3).zip(a.chunks_exact(3)) {
-            let w = V3::new(gi[0], gi[1], gi[2]);
-            let f = V3::new(ai[0], ai[1], ai[2]);
-            let o = if increments {
-                imu.step_increments(&w, &f, &pert)
-            } else {
-                imu.step_rates(&w, &f, &pert)
-            };
-            go.extend_from_slice(o.gyro.as_slice());
-            ao.extend_from_slice(o.accel.as_slice());
-        }
-        (go, ao)
-    });
+    let mut imu = new_imu(&p, rate_hz, seed, run)?;
+    let (go, ao) = py.detach(move || imu.corrupt_series(&g, &a, increments));
     Ok((n3(py, go)?, n3(py, ao)?))
 }
 
@@ -226,34 +216,10 @@ fn imu_static<'py>(
     if block == 0 {
         return Err(bad_arg("block must be >= 1"));
     }
-    let cfg = build_config(preset, overrides)?;
-    let mut imu = new_imu(&cfg, rate_hz, seed, run)?;
-    let dt = 1.0 / rate_hz;
+    let p = build_params(preset, overrides)?;
+    let mut imu = new_imu(&p, rate_hz, seed, run)?;
     let w = V3::new(omega_ib_b.0, omega_ib_b.1, omega_ib_b.2);
     let f = V3::new(f_b.0, f_b.1, f_b.2);
-    let (go, ao) = py.detach(move || {
-        let pert = SensorPerturbation::default();
-        let nb = n_samples / block;
-        let mut go = Vec::with_capacity(nb * 3);
-        let mut ao = Vec::with_capacity(nb * 3);
-        let (wi, fi) = if increments { (w * dt, f * dt) } else { (w, f) };
-        let norm = if increments { 1.0 } else { 1.0 / block as f64 };
-        for _ in 0..nb {
-            let mut sg = V3::zeros();
-            let mut sa = V3::zeros();
-            for _ in 0..block {
-                let o = if increments {
-                    imu.step_increments(&wi, &fi, &pert)
-                } else {
-                    imu.step_rates(&wi, &fi, &pert)
-                };
-                sg += o.gyro;
-                sa += o.accel;
-            }
-            go.extend_from_slice((sg * norm).as_slice());
-            ao.extend_from_slice((sa * norm).as_slice());
-        }
-        (go, ao)
-    });
+    let (go, ao) = py.detach(move || imu.static_blocks(&w, &f, n_samples, block, increments));
     Ok((n3(py, go)?, n3(py, ao)?))
 }

@@ -1,14 +1,16 @@
-//! Bindings of the thermal model (issue 4): presets, a thermal time series,
+//! Bindings of the thermal model: presets, a thermal time series,
 //! compensation of arrays and the simulated chamber calibration. Configs cross
 //! as dicts (converted to TOML values, so the Rust serde schema — unknown keys
-//! refused, key paths in errors — is the single source of truth).
+//! refused, key paths in errors — is the single source of truth) and are
+//! checked once, into the core's parameter types; each function then calls
+//! one core function.
 
 use crate::errors::{bad_arg, to_py};
 use insloop_core::attitude::V3;
 use insloop_core::scenario::from_toml_value;
 use insloop_core::thermal::{
-    calibration::{calibrate_with as run_calibration, ChamberSensor, SensorFit},
-    ChamberConfig, CompensationTable, Compensator, ThermalConfig, ThermalStage,
+    calibrate_with, thermal_series as run_series, ChamberConfig, ChamberParams, ChamberSensor,
+    CompensationTable, Compensator, SensorFit, ThermalParams,
 };
 use numpy::ndarray::Array2;
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
@@ -96,28 +98,24 @@ fn ser_to_py<'py, T: serde::Serialize>(py: Python<'py>, x: &T) -> PyResult<Bound
 }
 
 /// `thermal` argument: None → thesis preset, a str → that preset, a dict → a config.
-fn thermal_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<ThermalConfig> {
+fn thermal_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<ThermalParams> {
     match obj {
-        None => Ok(ThermalConfig::thesis()),
-        Some(o) if o.is_none() => Ok(ThermalConfig::thesis()),
+        None => ThermalParams::preset("thesis").map_err(to_py),
+        Some(o) if o.is_none() => ThermalParams::preset("thesis").map_err(to_py),
         Some(o) if o.is_instance_of::<PyString>() => {
-            ThermalConfig::preset(&o.extract::<String>()?).map_err(to_py)
+            ThermalParams::preset(&o.extract::<String>()?).map_err(to_py)
         }
-        Some(o) => ThermalConfig::from_toml_value(to_toml(o, "thermal")?, "thermal").map_err(to_py),
+        Some(o) => ThermalParams::from_toml_value(to_toml(o, "thermal")?, "thermal").map_err(to_py),
     }
 }
 
-fn chamber_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<ChamberConfig> {
-    match obj {
-        None => Ok(ChamberConfig::default()),
-        Some(o) if o.is_none() => Ok(ChamberConfig::default()),
-        Some(o) => {
-            let c: ChamberConfig =
-                from_toml_value(to_toml(o, "chamber")?, "chamber").map_err(to_py)?;
-            c.validate("chamber").map_err(to_py)?;
-            Ok(c)
-        }
-    }
+fn chamber_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<ChamberParams> {
+    let cfg = match obj {
+        None => ChamberConfig::default(),
+        Some(o) if o.is_none() => ChamberConfig::default(),
+        Some(o) => from_toml_value(to_toml(o, "chamber")?, "chamber").map_err(to_py)?,
+    };
+    cfg.params("chamber").map_err(to_py)
 }
 
 fn table_arg(obj: &Bound<'_, PyAny>) -> PyResult<CompensationTable> {
@@ -156,7 +154,7 @@ fn fit_dict<'py>(py: Python<'py>, f: &SensorFit, gyro: bool) -> PyResult<Bound<'
 /// Thermal configuration of a named IMU preset ("thesis" or "none") as a dict.
 #[pyfunction]
 fn thermal_preset<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
-    ser_to_py(py, &ThermalConfig::preset(name).map_err(to_py)?)
+    ser_to_py(py, &ThermalParams::preset(name).map_err(to_py)?)
 }
 
 /// Default thermal-chamber configuration as a dict.
@@ -182,15 +180,15 @@ fn thermal_calibrate<'py>(
     let t = thermal_arg(thermal)?;
     let c = chamber_arg(chamber)?;
     let imu = match imu_preset {
-        Some(name) => Some(crate::imu::build_config(name, imu_overrides)?),
+        Some(name) => Some(crate::imu::build_params(name, imu_overrides)?),
         None => None,
     };
     let sensor = match &imu {
-        Some(cfg) => ChamberSensor::Imu(cfg),
+        Some(p) => ChamberSensor::Imu(p),
         None => ChamberSensor::White,
     };
     let r = py
-        .detach(|| run_calibration(&t, &c, sensor, seed, run))
+        .detach(|| calibrate_with(&t, &c, sensor, seed, run))
         .map_err(to_py)?;
     let out = PyDict::new(py);
     out.set_item("table", ser_to_py(py, &r.table)?)?;
@@ -202,50 +200,24 @@ fn thermal_calibrate<'py>(
     out.set_item("gyro", fit_dict(py, &r.gyro, true)?)?;
     out.set_item("t_ref_c", r.table.t_ref_c)?;
     out.set_item("order", r.table.order)?;
-    // The truth the fit should recover: constant terms of the unit under test
-    // (chamber keys or the IMU model's), higher orders from the thermal config.
-    let d = &r.data;
-    let ppm = |v: [f64; 3]| v.map(|x| x * 1e6);
+    // The truth the fit should recover.
+    let truth_table = r.truth(&t);
     let truth = PyDict::new(py);
-    let full = |c0: [f64; 3], p: [[f64; 3]; 3]| {
-        let mut m = [[0.0; 4]; 3];
-        for i in 0..3 {
-            m[i][0] = c0[i];
-            m[i][1..].copy_from_slice(&p[i]);
-        }
-        m
-    };
     truth.set_item(
         "accel_bias_poly_m_s2",
-        arr3(
-            py,
-            &full(d.accel_bias0_m_s2, t.accel.bias_poly_m_s2_per_c),
-            1.0,
-        ),
+        arr3(py, &truth_table.accel_bias_poly_m_s2, 1.0),
     )?;
     truth.set_item(
         "accel_scale_poly_ppm",
-        arr3(
-            py,
-            &full(ppm(d.accel_scale0), t.accel.scale_poly_ppm_per_c),
-            1.0,
-        ),
+        arr3(py, &truth_table.accel_scale_poly_ppm, 1.0),
     )?;
     truth.set_item(
         "gyro_bias_poly_rad_s",
-        arr3(
-            py,
-            &full(d.gyro_bias0_rad_s, t.gyro.bias_poly_rad_s_per_c),
-            1.0,
-        ),
+        arr3(py, &truth_table.gyro_bias_poly_rad_s, 1.0),
     )?;
     truth.set_item(
         "gyro_scale_poly_ppm",
-        arr3(
-            py,
-            &full(ppm(d.gyro_scale0), t.gyro.scale_poly_ppm_per_c),
-            1.0,
-        ),
+        arr3(py, &truth_table.gyro_scale_poly_ppm, 1.0),
     )?;
     out.set_item("truth", truth)?;
     let b = &r.data.bins;
@@ -284,8 +256,8 @@ fn thermal_calibrate<'py>(
     )?;
     data.set_item("average_s", r.data.average_s)?;
     out.set_item("data", data)?;
-    out.set_item("chamber", ser_to_py(py, &c)?)?;
-    out.set_item("thermal", ser_to_py(py, &t)?)?;
+    out.set_item("chamber", ser_to_py(py, c.config())?)?;
+    out.set_item("thermal", ser_to_py(py, t.config())?)?;
     out.set_item(
         "sensor",
         match &imu {
@@ -293,8 +265,8 @@ fn thermal_calibrate<'py>(
             None => "white",
         },
     )?;
-    if let Some(cfg) = &imu {
-        out.set_item("imu", ser_to_py(py, cfg)?)?;
+    if let Some(p) = &imu {
+        out.set_item("imu", ser_to_py(py, p.config())?)?;
     }
     Ok(out)
 }
@@ -322,46 +294,23 @@ fn thermal_series<'py>(
     if let Some(i) = alt.iter().position(|h| !h.is_finite()) {
         return Err(bad_arg(format!("alt_m[{i}]: not a finite number")));
     }
-    let (temp, meas, dtdt, amb, ab, as_, gb, gs) = py
-        .detach(|| -> insloop_core::Result<_> {
-            let mut stage = ThermalStage::new(&t, dt_s, alt[0], seed, run)?;
-            let n = alt.len();
-            let (mut temp, mut meas, mut dtdt, mut amb) = (
-                Vec::with_capacity(n),
-                Vec::with_capacity(n),
-                Vec::with_capacity(n),
-                Vec::with_capacity(n),
-            );
-            let (mut ab, mut as_, mut gb, mut gs) =
-                (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-            for &h in &alt {
-                let o = stage.step(h);
-                temp.push(o.temp_c);
-                meas.push(o.temp_meas_c);
-                dtdt.push(o.dtdt_c_s);
-                amb.push(stage.model.ambient_c());
-                ab.push(o.perturbation.accel_bias_m_s2);
-                as_.push(o.perturbation.accel_scale);
-                gb.push(o.perturbation.gyro_bias_rad_s);
-                gs.push(o.perturbation.gyro_scale);
-            }
-            Ok((temp, meas, dtdt, amb, ab, as_, gb, gs))
-        })
+    let s = py
+        .detach(|| run_series(&t, &alt, dt_s, seed, run))
         .map_err(to_py)?;
-    let n = temp.len();
+    let n = s.temp_c.len();
     let d = PyDict::new(py);
     d.set_item(
         "t_s",
         PyArray1::from_vec(py, (1..=n).map(|k| k as f64 * dt_s).collect()),
     )?;
-    d.set_item("imu_temp_c", PyArray1::from_vec(py, temp))?;
-    d.set_item("imu_temp_meas_c", PyArray1::from_vec(py, meas))?;
-    d.set_item("dtdt_c_s", PyArray1::from_vec(py, dtdt))?;
-    d.set_item("ambient_c", PyArray1::from_vec(py, amb))?;
-    d.set_item("accel_bias_m_s2", vecs(py, ab.into_iter()))?;
-    d.set_item("accel_scale", vecs(py, as_.into_iter()))?;
-    d.set_item("gyro_bias_rad_s", vecs(py, gb.into_iter()))?;
-    d.set_item("gyro_scale", vecs(py, gs.into_iter()))?;
+    d.set_item("imu_temp_c", PyArray1::from_vec(py, s.temp_c))?;
+    d.set_item("imu_temp_meas_c", PyArray1::from_vec(py, s.temp_meas_c))?;
+    d.set_item("dtdt_c_s", PyArray1::from_vec(py, s.dtdt_c_s))?;
+    d.set_item("ambient_c", PyArray1::from_vec(py, s.ambient_c))?;
+    d.set_item("accel_bias_m_s2", vecs(py, s.accel_bias_m_s2.into_iter()))?;
+    d.set_item("accel_scale", vecs(py, s.accel_scale.into_iter()))?;
+    d.set_item("gyro_bias_rad_s", vecs(py, s.gyro_bias_rad_s.into_iter()))?;
+    d.set_item("gyro_scale", vecs(py, s.gyro_scale.into_iter()))?;
     Ok(d)
 }
 
@@ -403,15 +352,7 @@ fn thermal_compensate<'py>(
             return Err(bad_arg(format!("dt_s: must be > 0, got {dt}")));
         }
     }
-    py.detach(|| {
-        let mut comp = Compensator::new(&table, true);
-        for k in 0..n {
-            match dt_s {
-                Some(dt) => comp.apply_increments(temp[k], dt, &mut g[k], &mut a[k]),
-                None => comp.apply_rates(temp[k], &mut g[k], &mut a[k]),
-            }
-        }
-    });
+    py.detach(|| Compensator::new(&table, true).apply_series(&temp, &mut g, &mut a, dt_s));
     Ok((vecs(py, g.into_iter()), vecs(py, a.into_iter())))
 }
 

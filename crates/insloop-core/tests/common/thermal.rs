@@ -1,6 +1,16 @@
 //! Helpers shared by the thermal tests.
 
-use insloop_core::thermal::ThermalConfig;
+use insloop_core::thermal::{ChamberConfig, ChamberParams, ThermalConfig, ThermalParams};
+
+/// `t` checked (a test's config must be valid).
+pub fn tp(t: &ThermalConfig) -> ThermalParams {
+    t.params("thermal").expect("valid thermal config")
+}
+
+/// `c` checked (a test's chamber must be valid).
+pub fn cp(c: &ChamberConfig) -> ChamberParams {
+    c.params("chamber").expect("valid chamber config")
+}
 
 /// A third-order thermal IMU: cubic bias and scale polynomials on every axis,
 /// of the size of MEMS parts (~1 mg/°C, ~20 ppm/°C, gyros ~1e-5 rad/s/°C), no
