@@ -144,7 +144,8 @@ fn bench_thermal(c: &mut Criterion) {
     let mut sensor_held = cfg.clone();
     sensor_held.sensor.period_s = 0.0; // a new noisy reading every step
     g.bench_function("all stages, temperature read every step", |b| {
-        let mut stage = ThermalStage::new(&sensor_held.params("thermal").unwrap(), dt, 0.0, 1, 0).unwrap();
+        let mut stage =
+            ThermalStage::new(&sensor_held.params("thermal").unwrap(), dt, 0.0, 1, 0).unwrap();
         let mut comp = Compensator::new(&table, true);
         let mut alt = 0.0;
         b.iter(|| {

@@ -4,8 +4,8 @@
 mod common;
 
 use common::thermal::{cp, tp};
-use insloop_core::thermal::chamber::position_c_nb;
 use insloop_core::thermal::calibrate;
+use insloop_core::thermal::chamber::position_c_nb;
 use insloop_core::thermal::{ChamberConfig, ChamberProfile, ThermalConfig};
 
 /// A third-order IMU with constant bias and scale terms on every axis.

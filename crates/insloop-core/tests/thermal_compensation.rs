@@ -3,8 +3,8 @@
 
 mod common;
 
-use insloop_core::attitude::V3;
 use common::thermal::{cp, tp};
+use insloop_core::attitude::V3;
 use insloop_core::thermal::calibrate;
 use insloop_core::thermal::{
     ChamberConfig, CompensationTable, Compensator, ThermalConfig, ThermalErrors, ThermalStage,

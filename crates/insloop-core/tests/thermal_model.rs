@@ -118,7 +118,9 @@ fn val_isa_temperature_matches_us_standard_atmosphere_1976() {
     }
     let mut warm = cfg(600.0, 0.0, 0.0, 20.0);
     warm.day_offset_c = 7.5;
-    let hot = ThermalModel::new(&with_model(&warm), 0.1, 1000.0).unwrap().ambient_c();
+    let hot = ThermalModel::new(&with_model(&warm), 0.1, 1000.0)
+        .unwrap()
+        .ambient_c();
     assert!((hot - isa_temperature_c(1000.0, 0.0) - 7.5).abs() < 1e-12);
 }
 

@@ -79,8 +79,8 @@ pub fn merge_over<T: Serialize + DeserializeOwned>(
     over: &toml::Table,
     prefix: &str,
 ) -> Result<T> {
-    let mut table = toml::Table::try_from(base)
-        .map_err(|e| Error::config(prefix, format!("internal: {e}")))?;
+    let mut table =
+        toml::Table::try_from(base).map_err(|e| Error::config(prefix, format!("internal: {e}")))?;
     merge_tables(&mut table, over);
     from_toml_value(toml::Value::Table(table), prefix)
 }
@@ -214,15 +214,18 @@ mod tests {
                 a: 1.0,
                 inner: Nested { b: 1.0, c: 1.0 },
             }),
-            _ => Err(Error::config("anything", format!("unknown preset {name:?}"))),
+            _ => Err(Error::config(
+                "anything",
+                format!("unknown preset {name:?}"),
+            )),
         }
     }
 
     #[test]
     fn presets_resolve_with_deep_merged_overrides() {
         let t = |s: &str| s.parse::<toml::Table>().unwrap();
-        let (n, c) = resolve_preset(&t("preset = \"one\"\ninner.b = 5.0"), "s", "zero", presets)
-            .unwrap();
+        let (n, c) =
+            resolve_preset(&t("preset = \"one\"\ninner.b = 5.0"), "s", "zero", presets).unwrap();
         assert_eq!(n, "one");
         // b overridden, its sibling c kept from the preset.
         assert_eq!(
@@ -242,6 +245,9 @@ mod tests {
         assert!(err("preset = 3").starts_with("s.preset: must be a preset name"));
         assert!(err("preset = \"two\"").starts_with("s.preset: unknown preset"));
         let e = err("inner.d = 1.0");
-        assert!(e.starts_with("s.inner.d") && e.contains("unknown field"), "{e}");
+        assert!(
+            e.starts_with("s.inner.d") && e.contains("unknown field"),
+            "{e}"
+        );
     }
 }

@@ -548,4 +548,3 @@ pub fn run_chamber_with(
         gyro_scale0: s0g,
     })
 }
-

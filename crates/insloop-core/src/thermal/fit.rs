@@ -228,7 +228,6 @@ pub fn fit(
     })
 }
 
-
 impl CalibrationResult {
     /// The table the fit should recover: the unit's constant terms (c0, d0
     /// of the chamber data) and the higher orders of the thermal truth
