@@ -1,5 +1,5 @@
 """IMU temperature: chamber calibration, compensation, and the thesis-style
-sensor-error statistics table (issue 4; model in docs/arch-thermal.md).
+sensor-error statistics table (model in docs/arch-thermal.md).
 
 The physics runs in the Rust core (``insloop._core.thermal_*``); this module
 wraps it with result objects, file output, the calibration plot and the

@@ -1,4 +1,4 @@
-//! IMU corruption throughput (issue 3 target: ≥ 10 M samples/s/core at
+//! IMU corruption throughput (target: ≥ 10 M samples/s/core at
 //! 100 Hz, both triads, all terms on). One "epoch" = one 6-axis sample
 //! (3 gyro + 3 accel axes); criterion's throughput counts epochs.
 

@@ -1,6 +1,6 @@
 //! Cost of the thermal stages per IMU step: thermal model, temperature sensor,
 //! temperature-dependent errors (→ SensorPerturbation) and compensation of one
-//! 6-axis sample. Target (issue 4): at most 20 % on top of the sensor model
+//! 6-axis sample. Target: at most 20 % on top of the sensor model
 //! (100 ns per 6-axis sample), i.e. about 20 ns per step.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};

@@ -178,7 +178,7 @@ fn compensation_returns_the_sensed_input_with_the_imus_own_errors_on() {
 }
 
 /// The temperature-induced accelerometer error in flight of the `thesis` IMU
-/// (issue-3 preset: MO bias, AR(1) noise) with the `thesis` thermal preset
+/// (IMU preset: MO bias, AR(1) noise) with the `thesis` thermal preset
 /// (second order, no hysteresis), before and after compensation with a table
 /// from the simulated chamber (default soak, −10…50 °C, fitted at the matching
 /// order 2, the chamber running the same IMU model). "Temperature-induced" =
@@ -275,7 +275,7 @@ fn val_thesis_chamber_calibration_cuts_thermal_accel_error_tenfold() {
     }
 }
 
-/// The chamber running the issue-3 IMU model (thesis preset: white-like AR(1)
+/// The chamber running the IMU model (thesis preset: white-like AR(1)
 /// noise, no cross-axis terms, so the fit's model is complete) recovers the
 /// thermal polynomial and, as c0, the IMU's systematic bias MO = 0.00049 m/s²
 /// (DESIGN.md §2), each within 4σ of the fit (P(fail) ≈ 6e-5 per coefficient

@@ -165,7 +165,7 @@ fn chamber_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
 
 /// Run the simulated chamber calibration and the least-squares fit. With
 /// `imu_preset` (and optional `imu_overrides`, an `[imu]`-style dict) the
-/// chamber runs the issue-3 IMU model instead of its white-noise sensor.
+/// chamber runs the IMU model instead of its white-noise sensor.
 #[pyfunction]
 #[pyo3(signature = (thermal=None, chamber=None, seed=0, run=0, imu_preset=None, imu_overrides=None))]
 fn thermal_calibrate<'py>(
