@@ -247,6 +247,37 @@ fn per_run_draws_differ_between_runs_and_repeat_within_a_run() {
     assert!(a.gyro.bias.x != a.gyro.bias.y, "axes share a stream");
 }
 
+/// The record helpers are the per-sample steps: `static_blocks` means (rates)
+/// and sums (increments) of consecutive samples equal those formed from
+/// `corrupt_series` of the same constant input on a fresh IMU of the same
+/// (seed, run); a trailing partial block is dropped.
+#[test]
+fn record_helpers_are_the_per_sample_steps() {
+    let p = ImuConfig::preset("consumer")
+        .unwrap()
+        .params("imu")
+        .unwrap();
+    let (w, f) = (V3::new(0.01, -0.02, 0.03), V3::new(0.1, 0.2, -9.8));
+    let (n, block) = (23, 5);
+    for increments in [false, true] {
+        let dt = 0.01;
+        let (wi, fi) = if increments { (w * dt, f * dt) } else { (w, f) };
+        let mut a = Imu::new(&p, 100.0, 4, 1).unwrap();
+        let (gs, as_) = a.corrupt_series(&vec![wi; n], &vec![fi; n], increments);
+        let mut b = Imu::new(&p, 100.0, 4, 1).unwrap();
+        let (gb, ab) = b.static_blocks(&w, &f, n, block, increments);
+        assert_eq!(gb.len(), n / block);
+        let norm = if increments { 1.0 } else { 1.0 / block as f64 };
+        for j in 0..n / block {
+            let sum = |v: &[V3]| v[j * block..(j + 1) * block].iter().sum::<V3>() * norm;
+            close(&gb[j], &sum(&gs), 1e-15);
+            close(&ab[j], &sum(&as_), 1e-12);
+        }
+        // Not the same numbers as an unperturbed input (the test can fail).
+        assert!((gb[0] - wi).norm() > 0.0);
+    }
+}
+
 // ---------------------------------------------------------------- configuration
 
 fn over(s: &str) -> toml::Table {
