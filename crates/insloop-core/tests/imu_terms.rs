@@ -3,14 +3,14 @@
 //! quantisation, saturation and the configuration interface.
 
 use insloop_core::attitude::V3;
-use insloop_core::imu::{Axes, Imu, ImuConfig, SensorPerturbation};
+use insloop_core::imu::{Axes, Imu, ImuConfig, ImuParams, SensorPerturbation};
 use insloop_core::Error;
 
 const DEG_H: f64 = std::f64::consts::PI / 180.0 / 3600.0;
 const G0: f64 = 9.80665;
 
 fn imu(cfg: &ImuConfig) -> Imu {
-    Imu::new(cfg, 100.0, 7, 0).unwrap()
+    Imu::new(&cfg.params("imu").unwrap(), 100.0, 7, 0).unwrap()
 }
 
 fn close(a: &V3, b: &V3, tol: f64) {
@@ -164,8 +164,8 @@ fn increments_carry_the_same_deterministic_errors() {
     c.accel.cross_axis_skew_mrad = Axes::from([1.0, 2.0, 3.0]);
     let rate = 200.0;
     let dt = 1.0 / rate;
-    let mut r = Imu::new(&c, rate, 3, 0).unwrap();
-    let mut i = Imu::new(&c, rate, 3, 0).unwrap();
+    let mut r = Imu::new(&c.params("imu").unwrap(), rate, 3, 0).unwrap();
+    let mut i = Imu::new(&c.params("imu").unwrap(), rate, 3, 0).unwrap();
     let orate = r.step_rates(&W, &F, &NONE);
     let oinc = i.step_increments(&(W * dt), &(F * dt), &NONE);
     close(&oinc.gyro, &(orate.gyro * dt), 1e-17);
@@ -237,14 +237,45 @@ fn saturation_clamps_to_range() {
 #[test]
 fn per_run_draws_differ_between_runs_and_repeat_within_a_run() {
     let c = ImuConfig::preset("tactical").unwrap();
-    let a = Imu::new(&c, 100.0, 5, 0).unwrap();
-    let b = Imu::new(&c, 100.0, 5, 0).unwrap();
-    let d = Imu::new(&c, 100.0, 5, 1).unwrap();
+    let a = Imu::new(&c.params("imu").unwrap(), 100.0, 5, 0).unwrap();
+    let b = Imu::new(&c.params("imu").unwrap(), 100.0, 5, 0).unwrap();
+    let d = Imu::new(&c.params("imu").unwrap(), 100.0, 5, 1).unwrap();
     assert_eq!(a.gyro.bias, b.gyro.bias);
     assert_eq!(a.accel.cross, b.accel.cross);
     assert_ne!(a.gyro.bias, d.gyro.bias);
     assert_ne!(a.gyro.scale, d.gyro.scale);
     assert!(a.gyro.bias.x != a.gyro.bias.y, "axes share a stream");
+}
+
+/// The record helpers are the per-sample steps: `static_blocks` means (rates)
+/// and sums (increments) of consecutive samples equal those formed from
+/// `corrupt_series` of the same constant input on a fresh IMU of the same
+/// (seed, run); a trailing partial block is dropped.
+#[test]
+fn record_helpers_are_the_per_sample_steps() {
+    let p = ImuConfig::preset("consumer")
+        .unwrap()
+        .params("imu")
+        .unwrap();
+    let (w, f) = (V3::new(0.01, -0.02, 0.03), V3::new(0.1, 0.2, -9.8));
+    let (n, block) = (23, 5);
+    for increments in [false, true] {
+        let dt = 0.01;
+        let (wi, fi) = if increments { (w * dt, f * dt) } else { (w, f) };
+        let mut a = Imu::new(&p, 100.0, 4, 1).unwrap();
+        let (gs, as_) = a.corrupt_series(&vec![wi; n], &vec![fi; n], increments);
+        let mut b = Imu::new(&p, 100.0, 4, 1).unwrap();
+        let (gb, ab) = b.static_blocks(&w, &f, n, block, increments);
+        assert_eq!(gb.len(), n / block);
+        let norm = if increments { 1.0 } else { 1.0 / block as f64 };
+        for j in 0..n / block {
+            let sum = |v: &[V3]| v[j * block..(j + 1) * block].iter().sum::<V3>() * norm;
+            close(&gb[j], &sum(&gs), 1e-15);
+            close(&ab[j], &sum(&as_), 1e-12);
+        }
+        // Not the same numbers as an unperturbed input (the test can fail).
+        assert!((gb[0] - wi).norm() > 0.0);
+    }
 }
 
 // ---------------------------------------------------------------- configuration
@@ -254,7 +285,7 @@ fn over(s: &str) -> toml::Table {
 }
 
 fn config_err(preset: &str, s: &str) -> (String, String) {
-    match ImuConfig::from_preset_with_overrides(preset, &over(s), "imu") {
+    match ImuParams::from_preset_with_overrides(preset, &over(s), "imu") {
         Err(Error::Config { key, message }) => (key, message),
         other => panic!("expected a config error, got {other:?}"),
     }
@@ -267,7 +298,7 @@ fn every_preset_validates_and_round_trips() {
         c.validate("imu").unwrap();
         let back = ImuConfig::from_preset_with_overrides("ideal", &c.to_toml(), "imu").unwrap();
         assert_eq!(back, c, "{name}");
-        Imu::new(&c, 100.0, 1, 0).unwrap();
+        Imu::new(&c.params("imu").unwrap(), 100.0, 1, 0).unwrap();
     }
     assert!(matches!(
         ImuConfig::preset("bogus"),
@@ -364,7 +395,7 @@ fn config_errors_name_the_key() {
         o => panic!("{o:?}"),
     };
     assert_eq!(k, "imu.preset");
-    assert!(Imu::new(&ImuConfig::default(), 0.0, 1, 0).is_err());
+    assert!(Imu::new(&ImuConfig::default().params("imu").unwrap(), 0.0, 1, 0).is_err());
 }
 
 #[test]
