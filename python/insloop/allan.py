@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -291,3 +292,130 @@ def plot(
     if path:
         fig.savefig(path, dpi=120)
     return fig
+
+
+# ------------------------------------------------------------ recorded data
+
+#: Static-segment detection: 1-s blocks whose mean |ω| and whose |f| spread
+#: stay under these are "at rest" (above any MEMS bias, below any motion).
+STATIC_RATE_RAD_S = 0.05
+STATIC_ACCEL_STD_M_S2 = 0.3
+
+
+@dataclass
+class Record:
+    """A static IMU record: rates (N, 3) rad/s and specific force (N, 3) m/s²."""
+
+    t_s: np.ndarray
+    gyro: np.ndarray
+    accel: np.ndarray
+    rate_hz: float
+    source: str
+    segment: str  # how the segment was chosen
+    temp_c: np.ndarray | None = None
+
+
+def read_record(
+    path: Any, **log_options: Any
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None, str]:
+    """(t_s, gyro, accel, imu_temp_c or None, source) of an IMU file (CSV, NPZ,
+    Parquet with the replay columns, DESIGN.md §8) or a flight log."""
+    from .logs import is_log, read_log
+    from .replay import read_imu
+    from .tables import read_table
+
+    if is_log(path):
+        log = read_log(path, **log_options)
+        t, g, a = log.rates()
+        return t, g, a, log.imu.get("imu_temp_c"), str(path)
+    imu = read_imu(path)
+    temp = None
+    if isinstance(path, (str, Path)):
+        cols, _ = read_table(path)
+        temp = cols.get("imu_temp_c")
+    if imu.kind == "increments":
+        per = np.diff(np.concatenate([[imu.t_s[0] - (imu.t_s[1] - imu.t_s[0])], imu.t_s]))[:, None]
+        return imu.t_s, imu.a / per, imu.b / per, temp, imu.source
+    return imu.t_s, imu.a, imu.b, temp, imu.source
+
+
+def detect_static(
+    t: np.ndarray, gyro: np.ndarray, accel: np.ndarray, block_s: float = 1.0
+) -> tuple[int, int]:
+    """Indices [i0, i1) of the longest run of static 1-s blocks (see the
+    thresholds above); raises InputError when there is none of ≥ 10 blocks."""
+    dt = float(np.median(np.diff(t)))
+    per = max(1, int(round(block_s / dt)))
+    nb = t.size // per
+    if nb < 10:
+        raise InputError(
+            f"record of {t.size} samples is too short to find a static segment (10 s needed)"
+        )
+    w = np.linalg.norm(gyro[: nb * per], axis=1).reshape(nb, per).mean(axis=1)
+    f = np.linalg.norm(accel[: nb * per], axis=1).reshape(nb, per)
+    still = (
+        (w < STATIC_RATE_RAD_S)
+        & (f.std(axis=1) < STATIC_ACCEL_STD_M_S2)
+        & (np.abs(f.mean(axis=1) - G0) < 0.5)
+    )
+    best, run, start, best_start = 0, 0, 0, 0
+    for i, s in enumerate(still):
+        if s:
+            if run == 0:
+                start = i
+            run += 1
+            if run > best:
+                best, best_start = run, start
+        else:
+            run = 0
+    if best < 10:
+        raise InputError(
+            "no static segment of 10 s or more found (|ω| < 0.05 rad/s, |f| ≈ g); give one with --start/--end"
+        )
+    return best_start * per, (best_start + best) * per
+
+
+def static_record(
+    path: Any, *, start_s: float | None = None, end_s: float | None = None, **log_options: Any
+) -> Record:
+    """The static segment of a recorded file: the --start/--end window, or the
+    longest detected static run when neither is given."""
+    from .logs import is_log
+
+    if is_log(path):
+        log_options.update(start_s=start_s, end_s=end_s)
+    t, g, a, temp, src = read_record(path, **log_options)
+    if not is_log(path) and (start_s is not None or end_s is not None):
+        keep = np.ones(t.size, bool)
+        if start_s is not None:
+            keep &= t >= start_s
+        if end_s is not None:
+            keep &= t <= end_s
+        if keep.sum() < 8:
+            raise InputError(f"{src}: {int(keep.sum())} samples between --start and --end")
+        t, g, a = t[keep], g[keep], a[keep]
+        temp = None if temp is None else temp[keep]
+    if start_s is None and end_s is None:
+        i0, i1 = detect_static(t, g, a)
+        how = f"detected static segment t = {t[i0]:.3f} … {t[i1 - 1]:.3f} s"
+        t, g, a = t[i0:i1], g[i0:i1], a[i0:i1]
+        temp = None if temp is None else temp[i0:i1]
+    else:
+        how = f"window t = {t[0]:.3f} … {t[-1]:.3f} s"
+    rate = 1.0 / float(np.median(np.diff(t)))
+    return Record(t, g, a, rate, src, how, temp)
+
+
+def imu_toml(gyro: list[Readout] | None, accel: list[Readout] | None) -> str:
+    """A paste-ready ``[imu]`` table (scenario keys, datasheet units, per axis
+    x, y, z) of the read-out noise terms on the ideal preset."""
+    lines = ["[imu]", 'preset = "ideal"']
+    for name, rs in (("gyro", gyro), ("accel", accel)):
+        if not rs:
+            continue
+        lines.append(f"[imu.{name}]")
+        units = [r.datasheet_units() for r in rs]
+        for key in units[0]:
+            vals = ", ".join(f"{u[key]:.6g}" for u in units)
+            lines.append(f"{key} = [{vals}]")
+    return "\n".join(lines) + "\n"

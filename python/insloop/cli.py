@@ -27,6 +27,7 @@ COMMANDS = [
     "trajectory",
     "allan",
     "calibrate",
+    "import_",
 ]
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130

@@ -1,10 +1,15 @@
-"""``insloop allan``: simulate a static IMU and read its noise terms off the
-Allan deviation (ARW/VRW, bias instability, RRW), printed next to the
-configured values, with a PNG of the curve and its slope lines."""
+"""``insloop allan``: read an IMU's noise terms off the Allan deviation
+(ARW/VRW, bias instability, RRW), with a PNG of the curve and its slope lines.
+
+Without a file it simulates a static IMU preset and prints the read-out next
+to the configured values; with a file (CSV, NPZ, Parquet or a flight log) it
+analyses its static segment (``--start/--end`` or detected) and prints an
+``[imu]`` TOML table ready to paste into a scenario or pass as ``--imu-model``."""
 
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 import numpy as np
 
@@ -19,8 +24,18 @@ MAX_SAMPLES = 2_000_000
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "allan",
-        help="Allan deviation of a simulated static IMU, with ARW / bias instability / RRW",
+        help="Allan deviation of a recorded or simulated static IMU: ARW / bias instability / RRW",
     )
+    p.add_argument(
+        "file",
+        nargs="?",
+        help="recorded IMU (CSV, NPZ, Parquet with the replay columns, or a .ulg/.bin log); "
+        "default: simulate --preset",
+    )
+    p.add_argument("--toml", help="file: also write the [imu] table to this TOML file")
+    from .import_ import add_log_options
+
+    add_log_options(p)
     p.add_argument("--preset", default="tactical", choices=imu.presets(), help="IMU preset")
     p.add_argument("--hours", type=float, default=2.0, help="record length, h (default 2)")
     p.add_argument("--rate-hz", type=float, default=100.0, help="IMU sample rate (default 100)")
@@ -69,7 +84,61 @@ def configured_terms(cfg: dict, sensor: str) -> dict[str, float]:
     }
 
 
+def _from_file(args: argparse.Namespace) -> int:
+    from ..logs import write_text
+    from .import_ import log_kwargs
+
+    opts = log_kwargs(args)
+    start, end = opts.pop("start_s"), opts.pop("end_s")
+    rec = allan.static_record(args.file, start_s=start, end_s=end, **opts)
+    dur = rec.t_s[-1] - rec.t_s[0]
+    print(
+        f"Allan deviation of {rec.source}: {rec.segment}, {rec.t_s.size} samples "
+        f"({dur:.1f} s at {rec.rate_hz:.4g} Hz), read-out method '{args.method}'"
+    )
+    sensors = ("gyro", "accel") if args.axis == "all" else (args.sensor,)
+    axes = ("x", "y", "z") if args.axis == "all" else (args.axis,)
+    readouts: dict[str, list] = {}
+    curves = {}
+    for sensor in sensors:
+        data = rec.gyro if sensor == "gyro" else rec.accel
+        readouts[sensor] = []
+        for ax in axes:
+            tau, ad, m = allan.adev(data[:, "xyz".index(ax)], rec.rate_hz)
+            r = allan.readout(
+                tau, ad, n_samples=data.shape[0], m=m, method=args.method, sensor=sensor
+            )
+            readouts[sensor].append(r)
+            curves[(sensor, ax)] = (tau, ad, r)
+        print(f"  {sensor}: {'term':<24}" + "".join(f"{a:>12}" for a in axes))
+        for key in readouts[sensor][0].datasheet_units():
+            vals = "".join(f"{r.datasheet_units()[key]:12.5g}" for r in readouts[sensor])
+            print(f"  {'':<{len(sensor) + 2}}{key:<24}{vals}")
+    if len(axes) < 3:
+        print("(the [imu] table needs all three axes: run with --axis all)")
+    else:
+        text = allan.imu_toml(readouts.get("gyro"), readouts.get("accel"))
+        print("\n# paste into a scenario, or save and pass as --imu-model:")
+        print(text, end="")
+        if args.toml:
+            print(f"[imu] table -> {write_text(args.toml, text)}")
+    sensor = "gyro" if "gyro" in readouts else sensors[0]
+    tau, ad, r = curves[(sensor, axes[0])]
+    allan.plot(
+        tau,
+        ad,
+        r,
+        sensor=sensor,
+        path=args.out,
+        title=f"insloop allan: {Path(rec.source).name} {sensor} {axes[0]} ({dur:.0f} s)",
+    )
+    print(f"plot saved to {args.out}")
+    return 0
+
+
 def main(args: argparse.Namespace) -> int:
+    if args.file is not None:
+        return _from_file(args)
     if not args.hours > 0 or not args.rate_hz > 0:
         raise InputError("--hours and --rate-hz must be > 0")
     n = int(round(args.hours * 3600.0 * args.rate_hz))

@@ -37,6 +37,18 @@ def register(sub: argparse._SubParsersAction) -> None:
         "thermal errors added; default: the chamber's white-noise sensor",
     )
     p.add_argument("--seed", type=int, default=0, help="scenario seed of the noise streams")
+    p.add_argument(
+        "--log",
+        metavar="FILE",
+        help="fit the table from a logged static soak instead (IMU file with imu_temp_c, or .ulg/.bin)",
+    )
+    p.add_argument("--t-ref-c", type=float, default=25.0, help="--log: reference temperature, °C")
+    p.add_argument(
+        "--site-lat-deg",
+        type=float,
+        default=45.0,
+        help="--log: latitude of the soak (normal gravity, vertical Earth rate; default 45)",
+    )
     p.add_argument("--format", choices=("toml", "json"), default="toml", help="table file format")
     p.add_argument("--no-plot", action="store_true", help="skip the PNG")
     p.add_argument("-o", "--out", default=".", help="output directory (default: .)")
@@ -61,7 +73,34 @@ def _read_config(path: str) -> tuple[object, dict, object]:
     return doc.get("thermal"), doc.get("chamber", {}), doc.get("imu")
 
 
+def _from_log(args: argparse.Namespace) -> int:
+    from ..allan import static_record
+    from ..logs import write_text
+    from ..logs.soak import fit_soak
+
+    rec = static_record(args.log, start_s=None, end_s=None)
+    fit = fit_soak(
+        rec.t_s,
+        rec.gyro,
+        rec.accel,
+        rec.temp_c,
+        order=args.order or 3,
+        t_ref_c=args.t_ref_c,
+        lat_deg=args.site_lat_deg,
+        source=rec.source,
+    )
+    print(f"static soak from {rec.source}: {rec.segment}")
+    print(fit.format())
+    out = Path(args.out)
+    name = f"thermal_calibration.{args.format}"
+    text = fit.to_toml() if args.format == "toml" else fit.to_json()
+    print(f"  table -> {write_text(out / name, text)}")
+    return 0
+
+
 def main(args: argparse.Namespace) -> int:
+    if args.log:
+        return _from_log(args)
     thermal: object = args.preset
     chamber: dict = {}
     imu: object = None

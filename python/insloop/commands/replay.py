@@ -5,13 +5,23 @@ from __future__ import annotations
 import argparse
 import sys
 
+from ..errors import ConfigError, InputError
 from ..replay import ALGORITHMS, EARTHS, GRAVITIES, VERTICALS, replay
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("replay", help="run the SINS over an IMU log (CSV, NPZ or Parquet)")
-    p.add_argument("file", help="IMU log: t_s + gyro_*_rad_s/accel_*_m_s2 or dtheta_*_rad/dv_*_m_s")
-    p.add_argument("--init", required=True, help="initial state (TOML)")
+    p = sub.add_parser(
+        "replay",
+        help="run the SINS over an IMU file (CSV, NPZ, Parquet) or a flight log (.ulg, .bin)",
+    )
+    p.add_argument(
+        "file",
+        help="IMU file (t_s + gyro_*_rad_s/accel_*_m_s2 or dtheta_*_rad/dv_*_m_s) or a PX4/ArduPilot log",
+    )
+    p.add_argument(
+        "--init",
+        help="initial state (TOML); required for IMU files, optional for logs (default: the log's estimate)",
+    )
     p.add_argument(
         "--truth", help="reference trajectory (t_s + initial-state keys) to compute errors against"
     )
@@ -25,12 +35,52 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--output-rate-hz", type=float, help="decimate the output (default: every sample)"
     )
     p.add_argument("-o", "--out", required=True, help="output NetCDF file")
+    p.add_argument(
+        "--compensation",
+        metavar="TABLE",
+        help="thermal compensation table (TOML/JSON from insloop calibrate); needs imu_temp_c",
+    )
+    p.add_argument(
+        "--gnss-aided", action="store_true", help="aid the SINS with the log's GNSS and baro"
+    )
+    p.add_argument("--no-report", action="store_true", help="logs: write the NetCDF only")
+    from .import_ import add_log_options
+
+    add_log_options(p)
     p.set_defaults(func=main)
 
 
 def main(args: argparse.Namespace) -> int:
+    from ..logs import is_log
+
+    if is_log(args.file):
+        from .replay_log import main as log_main
+
+        return log_main(args)
+    if args.gnss_aided:
+        raise ConfigError(
+            "--gnss-aided: not yet available (aided replay needs the navigation filter)"
+        )
+    if args.init is None:
+        raise ConfigError("--init: required when replaying an IMU file (a log has its own)")
+    for opt in ("instance", "start", "end", "lat_deg", "lon_deg", "alt_m"):
+        if getattr(args, opt) is not None:
+            raise ConfigError(
+                f"--{opt.replace('_', '-')}: applies to flight logs (.ulg, .bin) only"
+            )
+    imu: object = args.file
+    if args.compensation:
+        from ..logs import compensate_columns
+        from ..tables import read_table
+
+        cols, _ = read_table(args.file)
+        kind = "increments" if "dtheta_x_rad" in cols else "rates"
+        try:
+            imu = compensate_columns(cols, kind, args.compensation)
+        except InputError as exc:
+            raise InputError(f"{args.file}: {exc}") from None
     res = replay(
-        args.file,
+        imu,
         args.init,
         truth=args.truth,
         algorithm=args.algorithm,
@@ -39,6 +89,8 @@ def main(args: argparse.Namespace) -> int:
         output_rate_hz=args.output_rate_hz,
         gravity=args.gravity,
     )
+    if args.compensation:
+        res.dataset.attrs.update(source=str(args.file), compensation=str(args.compensation))
     path = res.to_netcdf(args.out)
     ds = res.dataset
     print(

@@ -1,0 +1,79 @@
+"""The flight-log branch of ``insloop replay``: the free SINS over a PX4 or
+ArduPilot log, compared with the autopilot's own estimate; NetCDF + report."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ConfigError
+
+
+def main(args: argparse.Namespace) -> int:
+    from ..logs import read_log, replay_log
+    from .import_ import log_kwargs
+
+    if args.gnss_aided:
+        raise ConfigError(
+            "--gnss-aided: not yet available (aided replay needs the navigation filter); "
+            "replay the log free, or import it and keep its gnss/baro files for later"
+        )
+    log = read_log(args.file, init=args.init, **log_kwargs(args))
+    print(log.summary())
+    res = replay_log(
+        log,
+        init=None,
+        compensation=args.compensation,
+        algorithm=args.algorithm,
+        earth=args.earth,
+        vertical=args.vertical,
+        gravity=args.gravity,
+        output_rate_hz=args.output_rate_hz,
+    )
+    path = res.to_netcdf(args.out)
+    ds = res.dataset
+    span = float(ds.t_s[-1] - ds.t_s[0])
+    print(
+        f"replayed {log.imu_topic} free over {span:.1f} s ({args.algorithm}, {args.earth}, "
+        f"vertical {args.vertical}); errors are against the autopilot's estimate, not truth"
+    )
+    if "err_east_m" in ds:
+        h = np.hypot(ds.err_east_m.values, ds.err_north_m.values)
+        ok = np.isfinite(h)
+        if ok.any():
+            print(f"  horizontal difference at end: {h[ok][-1]:.4g} m (max {h[ok].max():.4g} m)")
+    print(f"  -> {path}")
+    if not args.no_report:
+        from ..report import write_report
+
+        rep = Path(path).with_suffix(".html")
+        write_report(
+            {Path(args.file).name: res},
+            rep,
+            title=f"insloop replay of {Path(args.file).name}",
+            summary={
+                "log": log.source,
+                "IMU": f"{log.imu_topic} ({log.imu_kind})",
+                "reference": f"the autopilot's own estimate: {log.reference_source}",
+                "compensation": str(args.compensation or "none"),
+                "algorithm": args.algorithm,
+                "earth": args.earth,
+                "vertical channel": args.vertical,
+            },
+            notes=[
+                "Errors are the free SINS minus the autopilot's estimate (its fused solution), "
+                "not minus truth.",
+                *log.notes,
+            ],
+        )
+        print(f"  report -> {rep}")
+    if res.status != "ok":
+        print(
+            f"insloop: replay stopped: {res.status} (the states before it are kept)",
+            file=sys.stderr,
+        )
+        return 1
+    return 0

@@ -1,0 +1,404 @@
+"""Autopilot flight logs: PX4 ULog (``.ulg``) and ArduPilot DataFlash (``.bin``).
+
+:func:`read_log` turns a log into insloop's own tables (DESIGN.md §8, §8.1):
+the IMU (increments for PX4, rates for ArduPilot; ``imu_temp_c`` where the log
+has it), GNSS and baro in the aided-replay format, magnetometer and airspeed,
+the reference trajectory (the autopilot's own estimate) and the initial state
+at the first IMU time. :func:`import_log` writes them to a directory;
+:func:`replay_log` runs the free SINS over the log against that reference.
+Frames, units and sources of each conversion: docs/arch-logs.md.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import ConfigError, InputError
+from ..names import INCREMENT_COLUMNS, INIT_KEYS, NAV_SUFFIXES, RATE_COLUMNS
+from ..tables import to_toml_text, write_table
+from . import common
+from .common import Stream, build_reference, window
+
+FORMATS = {".ulg": "ulog", ".bin": "dataflash"}
+LOG_SUFFIXES = tuple(FORMATS)
+
+__all__ = ["FlightLog", "import_log", "is_log", "read_log", "replay_log", "write_text"]
+
+
+def is_log(path: Any) -> bool:
+    """True for a path with a log suffix (.ulg, .bin)."""
+    return isinstance(path, (str, Path)) and Path(path).suffix.lower() in FORMATS
+
+
+def write_text(path: str | Path, text: str) -> Path:
+    """The one place this package writes a text file (import manifest, TOML)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def _columns(s: Stream | None) -> dict[str, np.ndarray] | None:
+    if s is None or s.t_s.size == 0:
+        return None
+    return {"t_s": s.t_s, **s.cols}
+
+
+@dataclass
+class FlightLog:
+    """A log in insloop's names: each table is ``{column: array}`` with ``t_s``
+    (seconds since the autopilot's boot)."""
+
+    source: str
+    fmt: str
+    imu_topic: str
+    imu_kind: str  # "increments" or "rates"
+    imu: dict[str, np.ndarray]
+    reference: dict[str, np.ndarray] | None
+    reference_source: str
+    gnss: dict[str, np.ndarray] | None = None
+    baro: dict[str, np.ndarray] | None = None
+    mag: dict[str, np.ndarray] | None = None
+    airspeed: dict[str, np.ndarray] | None = None
+    alt_datum: str = "ellipsoid"
+    filled_samples: int = 0
+    longest_gap_s: float = 0.0
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def t_init_s(self) -> float:
+        """Start of the first IMU interval (rates: the first sample time)."""
+        t = self.imu["t_s"]
+        if self.imu_kind == "increments":
+            return float(t[0] - self.imu["dt_s"][0])
+        return float(t[0])
+
+    def init_state(self) -> dict[str, float]:
+        """The reference at the first IMU time, with the §8 initial-state keys."""
+        if self.reference is None:
+            raise InputError(
+                f"{self.source}: the log has no usable estimate for the initial state "
+                f"({self.reference_source})"
+            )
+        ref = self.reference
+        t0 = self.t_init_s
+        out = {"t_s": t0}
+        for k in NAV_SUFFIXES:
+            v = ref[k]
+            if k in ("heading_deg", "roll_deg", "lon_deg"):
+                val = float(np.degrees(np.interp(t0, ref["t_s"], np.unwrap(np.radians(v)))))
+                val = val % 360.0 if k == "heading_deg" else (val + 180.0) % 360.0 - 180.0
+            else:
+                val = float(np.interp(t0, ref["t_s"], v))
+            out[k] = val
+        return out
+
+    def imu_columns(self) -> dict[str, np.ndarray]:
+        """The IMU table as replay reads it (t_s, the six IMU columns, imu_temp_c)."""
+        names = INCREMENT_COLUMNS if self.imu_kind == "increments" else RATE_COLUMNS
+        out = {"t_s": self.imu["t_s"], **{c: self.imu[c] for c in names}}
+        if "imu_temp_c" in self.imu:
+            out["imu_temp_c"] = self.imu["imu_temp_c"]
+        return out
+
+    def rates(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(t_s, gyro (N,3) rad/s, accel (N,3) m/s²): increments divided by their interval."""
+        t = self.imu["t_s"]
+        if self.imu_kind == "rates":
+            g = np.column_stack([self.imu[c] for c in RATE_COLUMNS[:3]])
+            a = np.column_stack([self.imu[c] for c in RATE_COLUMNS[3:]])
+            return t, g, a
+        per = self.imu["dt_s"][:, None]
+        g = np.column_stack([self.imu[c] for c in INCREMENT_COLUMNS[:3]]) / per
+        a = np.column_stack([self.imu[c] for c in INCREMENT_COLUMNS[3:]]) / per
+        return t, g, a
+
+    def summary(self) -> str:
+        t = self.imu["t_s"]
+        rate = 1.0 / float(np.median(np.diff(t)))
+        parts = [
+            f"{self.fmt} log {self.source}: IMU {self.imu_topic}, {t.size} samples at {rate:.4g} Hz "
+            f"over {t[-1] - t[0]:.1f} s ({self.imu_kind})",
+        ]
+        for name in ("gnss", "baro", "mag", "airspeed"):
+            tab = getattr(self, name)
+            parts.append(
+                f"  {name}: {tab['t_s'].size} rows" if tab is not None else f"  {name}: none"
+            )
+        parts.append(f"  reference: {self.reference_source}")
+        if self.filled_samples:
+            parts.append(
+                f"  note: {self.filled_samples} IMU samples bridged across logger dropouts "
+                f"(longest gap {self.longest_gap_s:.3f} s)"
+            )
+        parts += [f"  note: {n}" for n in self.notes]
+        return "\n".join(parts)
+
+
+def _position(
+    init: Any, lat_deg: float | None, lon_deg: float | None, alt_m: float | None
+) -> dict[str, float] | None:
+    given = [v is not None for v in (lat_deg, lon_deg, alt_m)]
+    if any(given) and not all(given):
+        raise ConfigError("--lat-deg, --lon-deg and --alt-m go together: give all three")
+    if all(given):
+        from ..replay import read_init
+
+        probe = read_init(
+            {k: 0.0 for k in INIT_KEYS if k != "t_s"}
+            | {"lat_deg": lat_deg, "lon_deg": lon_deg, "alt_m": alt_m},
+            "--lat-deg/--lon-deg/--alt-m",
+        )
+        return {k: probe[k] for k in ("lat_deg", "lon_deg", "alt_m")}
+    if init is not None:
+        from ..replay import read_init
+
+        ini = read_init(init)
+        return {k: ini[k] for k in ("lat_deg", "lon_deg", "alt_m")}
+    return None
+
+
+def read_log(
+    path: str | Path,
+    *,
+    instance: int | None = None,
+    start_s: float | None = None,
+    end_s: float | None = None,
+    init: Any = None,
+    lat_deg: float | None = None,
+    lon_deg: float | None = None,
+    alt_m: float | None = None,
+) -> FlightLog:
+    """Read a PX4 ULog or ArduPilot DataFlash log into insloop's tables.
+
+    `instance` picks one IMU of several (PX4: ``vehicle_imu`` instance;
+    default ``sensor_combined``); `start_s`/`end_s` cut a window in log time
+    (s since boot). `init` (TOML path or dict) or `lat_deg`/`lon_deg`/`alt_m`
+    give the initial position when the log has no global position (they also
+    override it when it has one: the reference keeps the log's displacements).
+    """
+    path = Path(path)
+    fmt = FORMATS.get(path.suffix.lower())
+    if fmt is None:
+        raise InputError(f"{path}: unknown log type '{path.suffix}' (allowed: .ulg, .bin)")
+    if not path.exists():
+        raise FileNotFoundError(2, "No such file", str(path))
+    if start_s is not None and end_s is not None and not end_s > start_s:
+        raise ConfigError(f"--end ({end_s}) must be after --start ({start_s})")
+    position = _position(init, lat_deg, lon_deg, alt_m)
+    if fmt == "ulog":
+        from . import px4 as reader
+    else:
+        from . import ardupilot as reader  # type: ignore[no-redef]
+    raw = reader.read(path, instance)
+    src = str(path)
+    t_all = raw.imu.t_s
+    imu = window(raw.imu, start_s, end_s)
+    assert imu is not None
+    if imu.t_s.size < 2:
+        raise InputError(
+            f"{src}: {raw.imu.topic}: {imu.t_s.size} sample(s) between --start and --end "
+            f"(the IMU covers t = {t_all[0]:.3f} … {t_all[-1]:.3f} s)"
+        )
+    imu, filled, longest = common.bridge_imu(src, imu, raw.imu_kind)
+    for name in ("attitude", "velocity", "position", "local", "gnss", "baro", "mag", "airspeed"):
+        # Keep the estimate a little beyond the IMU window so it can be interpolated there.
+        pad = 1.0 if name in ("attitude", "velocity", "position", "local") else 0.0
+        lo = None if start_s is None else start_s - pad
+        hi = None if end_s is None else end_s + pad
+        setattr(raw, name, window(getattr(raw, name), lo, hi))
+    if position is None and raw.position is None:
+        loc = raw.local
+        has_ref = loc is not None and np.isfinite(loc.cols["ref_lat_deg"]).all()
+        if not has_ref:
+            raise InputError(
+                f"{src}: the log has no global position (no fix: "
+                + ("vehicle_global_position" if fmt == "ulog" else "POS")
+                + " is missing or empty); give the initial position with --init INIT.toml "
+                "or --lat-deg, --lon-deg and --alt-m (attitude and velocity come from the log)"
+            )
+    ref, how = build_reference(raw, position)
+    notes = list(raw.notes)
+    if ref is not None:
+        # Start where the estimate gives an initial state and stop where it
+        # ends, so every replayed state has a reference to compare with.
+        t = imu.t_s
+        t_start = t - imu.cols["dt_s"] if raw.imu_kind == "increments" else t
+        keep = (t_start >= ref["t_s"][0]) & (t <= ref["t_s"][-1])
+        if keep.sum() < 2:
+            raise InputError(
+                f"{src}: the autopilot's estimate (t = {ref['t_s'][0]:.3f} … {ref['t_s'][-1]:.3f} s) "
+                f"does not overlap the IMU data (t = {t[0]:.3f} … {t[-1]:.3f} s)"
+            )
+        first, last = int(np.argmax(keep)), int(keep.size - np.argmax(keep[::-1]))
+        if first > 0 or last < keep.size:
+            notes.append(
+                f"IMU cut to t = {t[first]:.3f} … {t[last - 1]:.3f} s, the span of the autopilot's estimate"
+            )
+        imu = Stream(imu.topic, t[first:last], {k: v[first:last] for k, v in imu.cols.items()})
+    log = FlightLog(
+        source=src,
+        fmt=fmt,
+        imu_topic=raw.imu.topic,
+        imu_kind=raw.imu_kind,
+        imu={"t_s": imu.t_s, **imu.cols},
+        reference=ref,
+        reference_source=how,
+        gnss=_columns(raw.gnss),
+        baro=_columns(raw.baro),
+        mag=_columns(raw.mag),
+        airspeed=_columns(raw.airspeed),
+        alt_datum=raw.alt_datum,
+        filled_samples=filled,
+        longest_gap_s=longest,
+        notes=notes,
+    )
+    if log.alt_datum == "AMSL":
+        log.notes.append("altitudes (reference, GNSS) are AMSL: the log has no ellipsoidal height")
+    return log
+
+
+def import_log(
+    log: FlightLog | str | Path,
+    out_dir: str | Path,
+    *,
+    table_format: str = "csv",
+    **kwargs: Any,
+) -> dict[str, Path]:
+    """Write a log's tables into `out_dir`: ``imu``, ``gnss``, ``baro``, ``mag``,
+    ``airspeed``, ``reference`` (``.csv``/``.parquet``/``.npz``), ``init.toml``
+    and ``import.json`` (what was read and how). `log` is a :class:`FlightLog`
+    or a path read with :func:`read_log` (`kwargs` are its options).
+    Returns {name: path}."""
+    if table_format not in ("csv", "parquet", "npz"):
+        raise ConfigError(f"--format: '{table_format}' is not one of csv, parquet, npz")
+    if not isinstance(log, FlightLog):
+        log = read_log(log, **kwargs)
+    out = Path(out_dir)
+    written: dict[str, Path] = {}
+    written["imu"] = write_table(out / f"imu.{table_format}", log.imu_columns())
+    for name in ("gnss", "baro", "mag", "airspeed", "reference"):
+        tab = getattr(log, name)
+        if tab is not None:
+            written[name] = write_table(out / f"{name}.{table_format}", tab)
+    if log.reference is not None:
+        written["init"] = write_text(out / "init.toml", to_toml_text(log.init_state()))
+    manifest = {
+        "source": log.source,
+        "format": log.fmt,
+        "imu_topic": log.imu_topic,
+        "imu_kind": log.imu_kind,
+        "reference": log.reference_source,
+        "reference_is": "the autopilot's own estimate, not truth",
+        "alt_datum": log.alt_datum,
+        "filled_imu_samples": log.filled_samples,
+        "longest_imu_gap_s": log.longest_gap_s,
+        "notes": log.notes,
+        "files": {k: p.name for k, p in written.items()},
+    }
+    written["manifest"] = write_text(out / "import.json", json.dumps(manifest, indent=2) + "\n")
+    return written
+
+
+def compensate_columns(imu: dict[str, np.ndarray], kind: str, table: Any) -> dict[str, np.ndarray]:
+    """Apply a thermal compensation table to IMU columns that carry
+    ``imu_temp_c``: corrected = (raw − b̂(T))/(1 + ŝ(T)) (docs/arch-thermal.md).
+
+    Increments are compensated as rates over each row's own interval (the
+    model is linear in the bias, so this is exact for a varying interval).
+    """
+    from ..thermal import compensate, load_table
+
+    if "imu_temp_c" not in imu:
+        raise InputError("--compensation needs an IMU file with an imu_temp_c column")
+    tab = load_table(table) if isinstance(table, (str, Path)) else dict(table)
+    names = INCREMENT_COLUMNS if kind == "increments" else RATE_COLUMNS
+    t = np.asarray(imu["t_s"], float)
+    g = np.column_stack([imu[c] for c in names[:3]]).astype(float)
+    a = np.column_stack([imu[c] for c in names[3:]]).astype(float)
+    if kind == "increments":
+        per = imu.get("dt_s")
+        if per is None:
+            per = np.diff(np.concatenate([[t[0] - (t[1] - t[0])], t]))
+        per = np.asarray(per, float)[:, None]
+        g2, a2 = compensate(tab, imu["imu_temp_c"], g / per, a / per)
+        g2, a2 = g2 * per, a2 * per
+    else:
+        g2, a2 = compensate(tab, imu["imu_temp_c"], g, a)
+    out = dict(imu)
+    for i, c in enumerate(names[:3]):
+        out[c] = np.asarray(g2)[:, i]
+    for i, c in enumerate(names[3:]):
+        out[c] = np.asarray(a2)[:, i]
+    return out
+
+
+def replay_log(
+    log: FlightLog | str | Path,
+    *,
+    init: Any = None,
+    compensation: Any = None,
+    **kwargs: Any,
+):
+    """Free SINS over a log, compared with the autopilot's estimate.
+
+    `log`: a :class:`FlightLog` or a path (read with :func:`read_log`; pass
+    its options in `kwargs` together with those of :func:`insloop.replay`).
+    `compensation`: a thermal compensation table (path or dict) applied to the
+    IMU when it has ``imu_temp_c``. The result's ``true_*``/``err_*`` are
+    against the autopilot's estimate (``reference`` attribute), not truth.
+    """
+    from ..replay import replay
+
+    replay_keys = ("algorithm", "earth", "vertical", "output_rate_hz", "gravity")
+    rkw = {k: kwargs.pop(k) for k in replay_keys if k in kwargs}
+    if not isinstance(log, FlightLog):
+        log = read_log(log, init=init, **kwargs)
+    elif kwargs:
+        raise ConfigError(f"unexpected option(s) {', '.join(kwargs)} with a FlightLog")
+    ini = log.init_state() if log.reference is not None else None
+    if ini is None:
+        raise InputError(
+            f"{log.source}: the log has no attitude/velocity estimate to start from "
+            f"({log.reference_source}); import it and replay the IMU file with a full --init"
+        )
+    if init is not None:
+        from ..replay import read_init
+
+        given = read_init(init)
+        # A full initial state from the user wins, at the log's first IMU time.
+        ini = {**ini, **{k: v for k, v in given.items() if k != "t_s"}}
+    imu = log.imu_columns()
+    if log.imu_kind == "increments":
+        imu["dt_s"] = log.imu["dt_s"]
+    if compensation is not None:
+        imu = compensate_columns(imu, log.imu_kind, compensation)
+    imu.pop("dt_s", None)
+    imu.pop("imu_temp_c", None)
+    res = replay(imu, ini, truth=log.reference, **rkw)
+    ds = res.dataset
+    ds.attrs.update(
+        source=log.source,
+        log_format=log.fmt,
+        imu_topic=log.imu_topic,
+        reference=f"the autopilot's own estimate ({log.reference_source}), not truth",
+        true_vars_are="the autopilot's estimate",
+        alt_datum=log.alt_datum,
+        filled_imu_samples=log.filled_samples,
+        compensation=str(compensation)
+        if isinstance(compensation, (str, Path))
+        else ("table" if compensation is not None else "none"),
+    )
+    for k in [v for v in ds.data_vars if v.startswith(("true_", "err_"))]:
+        ds[k].attrs["long_name"] = (
+            ds[k]
+            .attrs.get("long_name", k)
+            .replace("truth", "autopilot estimate")
+            .replace("true ", "autopilot-estimated ")
+        )
+    return res

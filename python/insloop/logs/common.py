@@ -1,0 +1,235 @@
+"""What both log readers share: the streams they return, time checks, and the
+assembly of the IMU, aiding and reference tables in insloop's names."""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+from ..names import INCREMENT_COLUMNS, NAV_SUFFIXES, RATE_COLUMNS
+from .frames import geodetic_to_local, local_to_geodetic
+
+#: An IMU interval longer than this many median intervals is a logger dropout.
+DROPOUT_FACTOR = 1.5
+#: Dropouts up to this long are bridged (linear interpolation of the rates);
+#: a longer silence is a time jump and an error.
+MAX_BRIDGE_S = 1.0
+EXTRA = "pip install 'insloop[logs]'"
+
+
+def require(module: str, package: str, what: str) -> Any:
+    """Import an optional log library or fail with the extra to install."""
+    try:
+        return importlib.import_module(module)
+    except ModuleNotFoundError:
+        raise InputError(
+            f"reading {what} needs the '{package}' package, part of the [logs] extra: {EXTRA}"
+        ) from None
+
+
+@dataclass
+class Stream:
+    """One converted topic: times (s since the autopilot's boot) and columns."""
+
+    topic: str
+    t_s: np.ndarray
+    cols: dict[str, np.ndarray]
+
+
+@dataclass
+class RawLog:
+    """What a reader returns, already in insloop's frames and units."""
+
+    source: str
+    fmt: str
+    imu: Stream  # increments (dtheta_*, dv_*, dt_s) or rates (gyro_*, accel_*); imu_temp_c
+    imu_kind: str
+    attitude: Stream | None = None  # heading_deg, pitch_deg, roll_deg
+    velocity: Stream | None = None  # v_east_m_s, v_north_m_s, v_up_m_s
+    position: Stream | None = None  # lat_deg, lon_deg, alt_m (global)
+    local: Stream | None = None  # north_m, east_m, up_m, ref_lat_deg, ref_lon_deg, ref_alt_m
+    gnss: Stream | None = None
+    baro: Stream | None = None
+    mag: Stream | None = None
+    airspeed: Stream | None = None
+    alt_datum: str = "ellipsoid"
+    notes: list[str] = field(default_factory=list)
+
+
+def at(src: str, topic: str, t: float) -> str:
+    return f"{src}: {topic} at t = {t:.6f} s"
+
+
+def check_times(src: str, s: Stream, *, what: str = "") -> None:
+    """Empty topics and clocks that go back (a reset) are errors."""
+    t = s.t_s
+    if t.size == 0:
+        raise InputError(f"{src}: {s.topic}: the topic is empty (no messages){what}")
+    bad = ~np.isfinite(t)
+    if bad.any():
+        raise InputError(f"{src}: {s.topic}: message {int(np.argmax(bad))} has no valid time")
+    dt = np.diff(t)
+    back = dt < 0
+    if back.any():
+        i = int(np.argmax(back))
+        raise InputError(
+            f"{at(src, s.topic, float(t[i + 1]))}: time goes back from {t[i]:.6f} s "
+            "(a clock reset); cut the log with --start/--end"
+        )
+
+
+def window(s: Stream | None, start: float | None, end: float | None) -> Stream | None:
+    if s is None:
+        return None
+    keep = np.ones(s.t_s.size, bool)
+    if start is not None:
+        keep &= s.t_s >= start
+    if end is not None:
+        keep &= s.t_s <= end
+    return Stream(s.topic, s.t_s[keep], {k: v[keep] for k, v in s.cols.items()})
+
+
+def bridge_imu(src: str, s: Stream, kind: str) -> tuple[Stream, int, float]:
+    """Fill logger dropouts of the IMU stream so it has no gaps.
+
+    Missing samples are put on a uniform grid across each gap; their rates
+    are linear interpolations between the samples either side (increments:
+    interpolated rate × the new interval). Returns the stream, the number of
+    samples added and the longest gap (s). A gap over MAX_BRIDGE_S, or a
+    repeated time, is an error naming the topic and time.
+    """
+    t = s.t_s
+    if t.size < 2:
+        raise InputError(f"{src}: {s.topic}: {t.size} sample(s); at least 2 are needed")
+    dt = np.diff(t)
+    rep = dt == 0
+    if rep.any():
+        i = int(np.argmax(rep)) + 1
+        raise InputError(f"{at(src, s.topic, float(t[i]))}: the time repeats (duplicate message)")
+    med = float(np.median(dt))
+    gaps = np.flatnonzero(dt > DROPOUT_FACTOR * med)
+    longest = float(dt.max())
+    if gaps.size == 0:
+        return s, 0, longest
+    big = dt[gaps] > MAX_BRIDGE_S
+    if big.any():
+        i = int(gaps[np.argmax(big)])
+        raise InputError(
+            f"{at(src, s.topic, float(t[i]))}: time jumps {dt[i]:.3f} s to {t[i + 1]:.6f} s "
+            f"(more than {MAX_BRIDGE_S:g} s without IMU data); cut the log with --start/--end"
+        )
+    names = INCREMENT_COLUMNS if kind == "increments" else RATE_COLUMNS
+    if kind == "increments":
+        per = s.cols["dt_s"]
+        rates = np.column_stack([s.cols[c] / per for c in names])
+    else:
+        rates = np.column_stack([s.cols[c] for c in names])
+    pieces = [t[: gaps[0] + 1]]
+    for j, g in enumerate(gaps):
+        k = int(np.ceil(dt[g] / med))
+        pieces.append(t[g] + dt[g] * np.arange(1, k) / k)
+        stop = gaps[j + 1] + 1 if j + 1 < gaps.size else t.size
+        pieces.append(t[g + 1 : stop])
+    tn = np.concatenate(pieces)
+    orig = np.isin(tn, t)
+    cols: dict[str, np.ndarray] = {}
+    for i, c in enumerate(names):
+        r = np.interp(tn, t, rates[:, i])
+        if kind == "increments":
+            v = np.empty(tn.size)
+            v[orig] = s.cols[c]
+            dtn = np.diff(np.concatenate([[tn[0] - per[0]], tn]))
+            v[~orig] = r[~orig] * dtn[~orig]
+            cols[c] = v
+        else:
+            cols[c] = r
+    for c, v in s.cols.items():
+        if c not in cols:
+            cols[c] = np.interp(tn, t, v)
+    return Stream(s.topic, tn, cols), int(tn.size - t.size), longest
+
+
+def interp(s: Stream, col: str, t: np.ndarray) -> np.ndarray:
+    return np.interp(t, s.t_s, s.cols[col])
+
+
+def _interp_angle(s: Stream, col: str, t: np.ndarray) -> np.ndarray:
+    return np.degrees(np.interp(t, s.t_s, np.unwrap(np.radians(s.cols[col]))))
+
+
+def build_reference(
+    raw: RawLog, position: dict[str, float] | None
+) -> tuple[dict[str, np.ndarray] | None, str]:
+    """The autopilot's estimate as a reference trajectory (t_s + the nine
+    navigation keys) on the attitude topic's times, and a description of its
+    position source. `position` (lat_deg, lon_deg, alt_m at the first
+    reference time) anchors local-only positions. None when the log has no
+    attitude estimate."""
+    att = raw.attitude
+    if att is None or att.t_s.size < 2:
+        return None, "none"
+    t = att.t_s
+    spans = [(t[0], t[-1])]
+    out: dict[str, np.ndarray] = {"t_s": t}
+    if raw.position is not None and raw.position.t_s.size >= 2:
+        p = raw.position
+        spans.append((p.t_s[0], p.t_s[-1]))
+        for k in ("lat_deg", "lon_deg", "alt_m"):
+            out[k] = _interp_angle(p, k, t) if k == "lon_deg" else interp(p, k, t)
+        how = f"{p.topic} (global)"
+        if position is not None:
+            # The user's initial position wins; keep the log's displacements.
+            north, east = geodetic_to_local(
+                out["lat_deg"], out["lon_deg"], out["lat_deg"][0], out["lon_deg"][0]
+            )
+            out["lat_deg"], out["lon_deg"] = local_to_geodetic(
+                north, east, position["lat_deg"], position["lon_deg"]
+            )
+            out["alt_m"] = position["alt_m"] + out["alt_m"] - out["alt_m"][0]
+            how = f"{p.topic} displacements from the given initial position"
+    elif raw.local is not None and raw.local.t_s.size >= 2:
+        loc = raw.local
+        spans.append((loc.t_s[0], loc.t_s[-1]))
+        north, east, up = (interp(loc, k, t) for k in ("north_m", "east_m", "up_m"))
+        ref_lat = loc.cols.get("ref_lat_deg")
+        has_ref = ref_lat is not None and np.isfinite(ref_lat).all()
+        if position is not None:
+            lat, lon = local_to_geodetic(
+                north - north[0], east - east[0], position["lat_deg"], position["lon_deg"]
+            )
+            out.update(lat_deg=lat, lon_deg=lon, alt_m=position["alt_m"] + up - up[0])
+            how = f"{loc.topic} offsets from the given initial position"
+        elif has_ref:
+            lat0, lon0 = float(ref_lat[0]), float(loc.cols["ref_lon_deg"][0])
+            lat, lon = local_to_geodetic(north, east, lat0, lon0)
+            out.update(lat_deg=lat, lon_deg=lon, alt_m=float(loc.cols["ref_alt_m"][0]) + up)
+            how = f"{loc.topic} with its global reference (ref_lat, ref_lon, ref_alt)"
+        else:
+            return None, "no global position"
+    elif position is not None:
+        raise InputError(
+            f"{raw.source}: the log has no position estimate to follow from the given initial position"
+        )
+    else:
+        return None, "no global position"
+    vel = raw.velocity
+    if vel is not None and vel.t_s.size >= 2:
+        spans.append((vel.t_s[0], vel.t_s[-1]))
+        for k in ("v_east_m_s", "v_north_m_s", "v_up_m_s"):
+            out[k] = interp(vel, k, t)
+    else:
+        return None, "no velocity estimate"
+    out["heading_deg"] = _interp_angle(att, "heading_deg", t) % 360.0
+    out["pitch_deg"] = interp(att, "pitch_deg", t)
+    out["roll_deg"] = _interp_angle(att, "roll_deg", t)
+    lo, hi = max(a for a, _ in spans), min(b for _, b in spans)
+    keep = (t >= lo) & (t <= hi)
+    if keep.sum() < 2:
+        return None, "the estimate topics do not overlap in time"
+    out = {k: v[keep] for k, v in out.items()}
+    out = {k: out[k] for k in ("t_s", *NAV_SUFFIXES)}
+    return out, how

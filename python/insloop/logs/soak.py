@@ -1,0 +1,154 @@
+"""Thermal compensation table from a logged static soak (``insloop calibrate --log``).
+
+The unit sits still in one orientation while its temperature changes; the
+log holds the IMU output and ``imu_temp_c``. At rest the true specific force
+is gravity along the measured "up" direction and the true rate is the Earth
+rate, so per axis
+
+    raw(T) − true = b(T) = Σ c_k x^k,   x = T − t_ref_c,   k = 0 … order
+
+(the bias model of docs/arch-thermal.md). One orientation cannot separate a
+scale factor from a bias (true is constant), so only the bias polynomials are
+fitted; the scale polynomials are zero. Least squares over 1-s bin means,
+1σ from the fit's covariance (Björck, *Numerical Methods for Least Squares
+Problems*, 1996, §1.1.4). True values: |f| = normal gravity (Somigliana,
+WGS-84) at ``lat_deg`` along the mean measured direction; the Earth rate's
+vertical component ω_ie·sin(lat) along it. The horizontal Earth rate
+(≤ 15 °/h, heading-dependent) stays in the gyro c0; the temperature terms do
+not see it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+from ..tables import to_toml_text
+
+OMEGA_IE_RAD_S = 7.292115e-5  # WGS-84 Earth rotation rate
+
+
+def somigliana_g(lat_deg: float) -> float:
+    """Normal gravity on the WGS-84 ellipsoid (NIMA TR8350.2, eq. 4-1)."""
+    s2 = np.sin(np.radians(lat_deg)) ** 2
+    return float(9.7803253359 * (1 + 0.00193185265241 * s2) / np.sqrt(1 - 0.00669437999013 * s2))
+
+
+@dataclass
+class SoakFit:
+    table: dict[str, Any]
+    residual_rms: dict[str, np.ndarray]
+    temp_range_c: tuple[float, float]
+    bins: int
+
+    def to_toml(self) -> str:
+        from ..thermal import TABLE_UNITS
+
+        head = "# insloop thermal compensation table (insloop calibrate --log: static soak, bias only)\n"
+        head += "".join(f"# {k}: {v}\n" for k, v in TABLE_UNITS.items())
+        return head + to_toml_text(self.table)
+
+    def to_json(self) -> str:
+        import json
+
+        from ..thermal import TABLE_UNITS
+
+        return json.dumps({"units": TABLE_UNITS, **self.table}, indent=2, ensure_ascii=False)
+
+    def format(self) -> str:
+        o = self.table["order"]
+        lines = [
+            f"thermal compensation table from a static soak: order {o}, x = T − {self.table['t_ref_c']:g} °C, "
+            f"{self.bins} 1-s bins over {self.temp_range_c[0]:.1f} … {self.temp_range_c[1]:.1f} °C (bias only)"
+        ]
+        for sensor, key, unit in (
+            ("accel", "accel_bias_poly_m_s2", "m/s²"),
+            ("gyro", "gyro_bias_poly_rad_s", "rad/s"),
+        ):
+            c = np.asarray(self.table[key])
+            s = np.asarray(self.table[key.replace("_poly_", "_poly_sigma_")])
+            lines.append(f"{sensor} bias [{unit}]:")
+            for i, ax in enumerate("xyz"):
+                lines.append(
+                    f"  {ax}: "
+                    + "  ".join(f"c{k} = {c[i, k]: .4e} ± {s[i, k]:.1e}" for k in range(o + 1))
+                )
+            lines.append(
+                f"{sensor} residual RMS [{unit}]: "
+                + " / ".join(f"{r:.3e}" for r in self.residual_rms[sensor])
+            )
+        return "\n".join(lines)
+
+
+def _bins(t: np.ndarray, x: np.ndarray, per: int) -> np.ndarray:
+    nb = t.size // per
+    return x[: nb * per].reshape(nb, per, *x.shape[1:]).mean(axis=1)
+
+
+def fit_soak(
+    t_s: np.ndarray,
+    gyro: np.ndarray,
+    accel: np.ndarray,
+    temp_c: np.ndarray | None,
+    *,
+    order: int = 3,
+    t_ref_c: float = 25.0,
+    lat_deg: float = 45.0,
+    average_s: float = 1.0,
+    source: str = "log",
+) -> SoakFit:
+    """Fit the bias polynomials of a static soak (see the module docstring)."""
+    if temp_c is None:
+        raise InputError(f"{source}: no imu_temp_c: a thermal fit needs the IMU temperature")
+    if order not in (1, 2, 3):
+        raise InputError(f"--order: must be 1, 2 or 3, got {order}")
+    t = np.asarray(t_s, float)
+    per = max(1, int(round(average_s / float(np.median(np.diff(t))))))
+    tb = _bins(t, np.asarray(temp_c, float), per)
+    gb, ab = _bins(t, gyro, per), _bins(t, accel, per)
+    if tb.size < 3 * (order + 1):
+        raise InputError(
+            f"{source}: {tb.size} {average_s:g}-s bins; at least {3 * (order + 1)} are needed"
+        )
+    span = float(tb.max() - tb.min())
+    if span < 2.0 * order:
+        raise InputError(
+            f"{source}: imu_temp_c spans only {span:.2f} °C; an order-{order} fit needs a soak "
+            f"over several degrees ({2 * order} °C or more)"
+        )
+    f_mean = ab.mean(axis=0)
+    up = f_mean / np.linalg.norm(f_mean)
+    truths = {
+        "accel": somigliana_g(lat_deg) * up,
+        "gyro": OMEGA_IE_RAD_S * np.sin(np.radians(lat_deg)) * up,
+    }
+    x = tb - t_ref_c
+    a = np.vander(x, order + 1, increasing=True)
+    table: dict[str, Any] = {"t_ref_c": float(t_ref_c), "order": int(order)}
+    rms = {}
+    for sensor, data, key in (
+        ("accel", ab, "accel_bias_poly_m_s2"),
+        ("gyro", gb, "gyro_bias_poly_rad_s"),
+    ):
+        coef = np.zeros((3, 4))
+        sig = np.zeros((3, 4))
+        res_rms = np.zeros(3)
+        y = data - truths[sensor]
+        for i in range(3):
+            c, *_ = np.linalg.lstsq(a, y[:, i], rcond=None)
+            r = y[:, i] - a @ c
+            dof = max(1, x.size - (order + 1))
+            s2 = float(r @ r) / dof
+            cov = s2 * np.linalg.inv(a.T @ a)
+            coef[i, : order + 1] = c
+            sig[i, : order + 1] = np.sqrt(np.diag(cov))
+            res_rms[i] = float(np.sqrt(np.mean(r**2)))
+        table[key] = coef.tolist()
+        table[key.replace("_poly_", "_poly_sigma_")] = sig.tolist()
+        rms[sensor] = res_rms
+    table["accel_scale_poly_ppm"] = np.zeros((3, 4)).tolist()
+    table["gyro_scale_poly_ppm"] = np.zeros((3, 4)).tolist()
+    return SoakFit(table, rms, (float(tb.min()), float(tb.max())), int(tb.size))
