@@ -325,7 +325,7 @@ def read_record(
     from .tables import read_table
 
     if is_log(path):
-        log = read_log(path, **log_options)
+        log = read_log(path, reference=False, **log_options)
         t, g, a = log.rates()
         return t, g, a, log.imu.get("imu_temp_c"), str(path)
     imu = read_imu(path)

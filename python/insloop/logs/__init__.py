@@ -173,6 +173,7 @@ def read_log(
     lat_deg: float | None = None,
     lon_deg: float | None = None,
     alt_m: float | None = None,
+    reference: bool = True,
 ) -> FlightLog:
     """Read a PX4 ULog or ArduPilot DataFlash log into insloop's tables.
 
@@ -181,6 +182,8 @@ def read_log(
     (s since boot). `init` (TOML path or dict) or `lat_deg`/`lon_deg`/`alt_m`
     give the initial position when the log has no global position (they also
     override it when it has one: the reference keeps the log's displacements).
+    ``reference=False`` reads the sensors only (identification from a static
+    record needs no estimate).
     """
     path = Path(path)
     fmt = FORMATS.get(path.suffix.lower())
@@ -212,7 +215,9 @@ def read_log(
         lo = None if start_s is None else start_s - pad
         hi = None if end_s is None else end_s + pad
         setattr(raw, name, window(getattr(raw, name), lo, hi))
-    if position is None and raw.position is None:
+    if not reference:
+        raw.attitude = raw.velocity = raw.position = raw.local = None
+    elif position is None and raw.position is None:
         loc = raw.local
         has_ref = loc is not None and np.isfinite(loc.cols["ref_lat_deg"]).all()
         if not has_ref:
@@ -222,7 +227,7 @@ def read_log(
                 + " is missing or empty); give the initial position with --init INIT.toml "
                 "or --lat-deg, --lon-deg and --alt-m (attitude and velocity come from the log)"
             )
-    ref, how = build_reference(raw, position)
+    ref, how = build_reference(raw, position) if reference else (None, "not read")
     notes = list(raw.notes)
     if ref is not None:
         # Start where the estimate gives an initial state and stop where it
