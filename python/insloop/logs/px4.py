@@ -42,6 +42,16 @@ def _open(path: Path):
     return ulog
 
 
+def _complete(path: Path) -> bool:
+    """Whether the file ends on a message boundary (pyulog stops silently at a
+    cut message). Walks the message headers: uint16 size, uint8 type."""
+    data = path.read_bytes()
+    pos, n = 16, len(data)
+    while pos + 3 <= n:
+        pos += 3 + (data[pos] | data[pos + 1] << 8)
+    return pos == n
+
+
 def _topics(ulog) -> dict[str, dict[int, dict[str, np.ndarray]]]:
     out: dict[str, dict[int, dict[str, np.ndarray]]] = {}
     for d in ulog.data_list:
@@ -93,7 +103,7 @@ def read(path: Path, instance: int | None = None) -> RawLog:
     src = str(path)
     ulog = _open(path)
     topics = _topics(ulog)
-    if getattr(ulog, "file_corruption", False):
+    if getattr(ulog, "file_corruption", False) or not _complete(path):
         last = max(
             (
                 float(d["timestamp"][-1]) * US

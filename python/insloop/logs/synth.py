@@ -73,7 +73,7 @@ class ULogTopic:
         rec["msg_id"] = msg_id
         for _, name, vals in self.fields:
             rec[name] = vals
-        return rec.view(np.uint8).reshape(self.n, -1)
+        return rec.view(np.uint8).reshape(self.n, rec.dtype.itemsize)
 
 
 def write_ulog(
