@@ -15,7 +15,10 @@ Problems*, 1996, §1.1.4). True values: |f| = normal gravity (Somigliana,
 WGS-84) at ``lat_deg`` along the mean measured direction; the Earth rate's
 vertical component ω_ie·sin(lat) along it. The horizontal Earth rate
 (≤ 15 °/h, heading-dependent) stays in the gyro c0; the temperature terms do
-not see it.
+not see it. Likewise the horizontal accelerometer c0 cannot be told from a
+tilt of the unit (it turns the measured "up"): it comes out as b(t_ref)
+minus the soak's mean bias; the vertical c0 and all temperature terms are
+observable.
 """
 
 from __future__ import annotations
