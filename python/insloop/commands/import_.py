@@ -44,9 +44,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("-o", "--out", required=True, help="output directory")
     p.add_argument(
         "--format",
-        default="csv",
+        default="parquet",
         choices=("csv", "parquet", "npz"),
-        help="table format (default csv)",
+        help="table format (default parquet: a 1-h 250 Hz log in ~1 s; CSV takes ~15 s)",
     )
     p.add_argument(
         "--init", help="initial position (TOML with the initial-state keys) when the log has none"

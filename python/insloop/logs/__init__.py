@@ -272,7 +272,7 @@ def import_log(
     log: FlightLog | str | Path,
     out_dir: str | Path,
     *,
-    table_format: str = "csv",
+    table_format: str = "parquet",
     **kwargs: Any,
 ) -> dict[str, Path]:
     """Write a log's tables into `out_dir`: ``imu``, ``gnss``, ``baro``, ``mag``,
