@@ -32,12 +32,20 @@ def main() -> None:
     every = int(args.rate_hz // 50)
     zeros = np.zeros(n)
     truth = {
-        "lat_deg": np.full(n, 47.0), "lon_deg": np.full(n, 8.0), "alt_m": np.full(n, 400.0),
-        "v_east_m_s": zeros, "v_north_m_s": zeros, "v_up_m_s": zeros,
-        "heading_deg": zeros, "pitch_deg": zeros, "roll_deg": zeros,
+        "lat_deg": np.full(n, 47.0),
+        "lon_deg": np.full(n, 8.0),
+        "alt_m": np.full(n, 400.0),
+        "v_east_m_s": zeros,
+        "v_north_m_s": zeros,
+        "v_up_m_s": zeros,
+        "heading_deg": zeros,
+        "pitch_deg": zeros,
+        "roll_deg": zeros,
     }
     imu = synth.px4_topics(t, dth, dv, temp_c=np.full(n, 30.0))
-    est = synth.px4_topics(t, dth, dv, truth=truth, truth_every=every, gps_every=int(args.rate_hz // 5))
+    est = synth.px4_topics(
+        t, dth, dv, truth=truth, truth_every=every, gps_every=int(args.rate_hz // 5)
+    )
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / "hour.ulg"
         t0 = time.perf_counter()
@@ -51,7 +59,9 @@ def main() -> None:
         import_log(log, Path(d) / "out", table_format=args.format)
         t_files = time.perf_counter() - t0
     total = t_read + t_files
-    print(f"ULog: {args.minutes:g} min at {args.rate_hz:g} Hz, {n} IMU samples, {size:.0f} MB (written in {t_write:.2f} s)")
+    print(
+        f"ULog: {args.minutes:g} min at {args.rate_hz:g} Hz, {n} IMU samples, {size:.0f} MB (written in {t_write:.2f} s)"
+    )
     print(f"read_log (pyulog + conversion): {t_read:.2f} s")
     print(f"files ({args.format}):             {t_files:.2f} s")
     print(f"import total: {total:.2f} s  ->  {n / total:,.0f} IMU steps/s  (target <= 10 s)")

@@ -68,7 +68,13 @@ def px4_log(tmp_path_factory, truth):
     t, dth, dv, tr = _arrays(truth)
     # The estimate starts with the first sample (t = 0), the IMU one interval later.
     topics = synth.px4_topics(t + T0_S, dth, dv, gps_every=40)
-    est = synth.px4_topics(tr["t_s"] + T0_S, np.zeros((tr["t_s"].size, 3)), np.zeros((tr["t_s"].size, 3)), truth=tr, gps_every=40)
+    est = synth.px4_topics(
+        tr["t_s"] + T0_S,
+        np.zeros((tr["t_s"].size, 3)),
+        np.zeros((tr["t_s"].size, 3)),
+        truth=tr,
+        gps_every=40,
+    )
     path = tmp_path_factory.mktemp("px4") / "synthetic.ulg"
     synth.write_ulog(path, topics + est[1:])
     return path
@@ -91,7 +97,9 @@ def test_quaternion_conversion_round_trip_and_known_values():
     h, p, r = quat_to_euler_deg(np.array([[np.cos(np.pi / 4), 0.0, 0.0, np.sin(np.pi / 4)]]))
     assert h[0] == pytest.approx(90.0) and p[0] == pytest.approx(0.0, abs=1e-12)
     rng = np.random.default_rng(1)
-    e = np.column_stack([rng.uniform(0, 360, 50), rng.uniform(-80, 80, 50), rng.uniform(-170, 170, 50)])
+    e = np.column_stack(
+        [rng.uniform(0, 360, 50), rng.uniform(-80, 80, 50), rng.uniform(-170, 170, 50)]
+    )
     h, p, r = quat_to_euler_deg(euler_deg_to_quat(*e.T))
     np.testing.assert_allclose(np.column_stack([h, p, r]), e, atol=1e-9)
 
@@ -103,7 +111,17 @@ def test_px4_reference_and_aiding_follow_the_truth(px4_log, truth):
     assert log.imu_kind == "increments" and log.imu_topic == "sensor_combined"
     # Positions are float64 in the log; velocities and quaternions float32
     # (relative rounding 6e-8): tolerances a few float32 ulps of the values.
-    for k, tol in (("lat_deg", 1e-9), ("lon_deg", 1e-9), ("alt_m", 1e-3), ("v_east_m_s", 1e-5), ("v_north_m_s", 1e-5), ("v_up_m_s", 1e-5), ("heading_deg", 1e-4), ("pitch_deg", 1e-4), ("roll_deg", 1e-4)):
+    for k, tol in (
+        ("lat_deg", 1e-9),
+        ("lon_deg", 1e-9),
+        ("alt_m", 1e-3),
+        ("v_east_m_s", 1e-5),
+        ("v_north_m_s", 1e-5),
+        ("v_up_m_s", 1e-5),
+        ("heading_deg", 1e-4),
+        ("pitch_deg", 1e-4),
+        ("roll_deg", 1e-4),
+    ):
         want = np.interp(ref["t_s"] - T0_S, tr["t_s"], tr[k])
         d = ref[k] - want
         if k == "heading_deg":
@@ -111,9 +129,21 @@ def test_px4_reference_and_aiding_follow_the_truth(px4_log, truth):
         assert np.abs(d).max() < tol, k
     # GNSS in the aided-replay format (DESIGN.md §8.1), from sensor_gps NED → ENU.
     g = log.gnss
-    for c in ("t_s", "lat_deg", "lon_deg", "alt_m", "v_east_m_s", "v_north_m_s", "v_up_m_s", "pos_sd_east_m", "vel_sd_m_s"):
+    for c in (
+        "t_s",
+        "lat_deg",
+        "lon_deg",
+        "alt_m",
+        "v_east_m_s",
+        "v_north_m_s",
+        "v_up_m_s",
+        "pos_sd_east_m",
+        "vel_sd_m_s",
+    ):
         assert c in g
-    np.testing.assert_allclose(g["v_up_m_s"], np.interp(g["t_s"] - T0_S, tr["t_s"], tr["v_up_m_s"]), atol=1e-5)
+    np.testing.assert_allclose(
+        g["v_up_m_s"], np.interp(g["t_s"] - T0_S, tr["t_s"], tr["v_up_m_s"]), atol=1e-5
+    )
     assert "baro_alt_m" in log.baro and "pressure_pa" in log.baro
     # The initial state is the truth at the start of the first increment.
     ini = log.init_state()
@@ -143,12 +173,18 @@ def test_ardupilot_log_reads_and_replays(ap_log, truth):
     tr = truth.truth()
     ref = log.reference
     # ATT angles are int16/uint16 centidegrees ('c', 'C'): resolution 0.01°.
-    d = (ref["heading_deg"] - np.interp(ref["t_s"] - T0_S, tr["t_s"], tr["heading_deg"]) + 180) % 360 - 180
+    d = (
+        ref["heading_deg"] - np.interp(ref["t_s"] - T0_S, tr["t_s"], tr["heading_deg"]) + 180
+    ) % 360 - 180
     assert np.abs(d).max() <= 0.0051
     # GPS Spd/GCrs → ENU; GCrs is centidegree-free float here, VZ down positive.
     g = log.gnss
-    np.testing.assert_allclose(g["v_east_m_s"], np.interp(g["t_s"] - T0_S, tr["t_s"], tr["v_east_m_s"]), atol=1e-4)
-    np.testing.assert_allclose(g["v_up_m_s"], np.interp(g["t_s"] - T0_S, tr["t_s"], tr["v_up_m_s"]), atol=1e-5)
+    np.testing.assert_allclose(
+        g["v_east_m_s"], np.interp(g["t_s"] - T0_S, tr["t_s"], tr["v_east_m_s"]), atol=1e-4
+    )
+    np.testing.assert_allclose(
+        g["v_up_m_s"], np.interp(g["t_s"] - T0_S, tr["t_s"], tr["v_up_m_s"]), atol=1e-5
+    )
     res = replay_log(log)
     h = np.hypot(res.dataset.err_east_m.values, res.dataset.err_north_m.values)
     # The reference attitude is quantised to 0.01°, so the start heading is off
@@ -199,7 +235,18 @@ def test_log_without_global_position_needs_an_initial_position(tmp_path, capsys)
     assert "no global position" in err and "--init" in err and "--lat-deg" in err
     assert len(err.strip().splitlines()) == 1
     rc = cli.main(
-        ["import", str(SMALL), "-o", str(tmp_path / "b"), "--lat-deg", "47.4", "--lon-deg", "8.5", "--alt-m", "500"]
+        [
+            "import",
+            str(SMALL),
+            "-o",
+            str(tmp_path / "b"),
+            "--lat-deg",
+            "47.4",
+            "--lon-deg",
+            "8.5",
+            "--alt-m",
+            "500",
+        ]
     )
     assert rc == 0
     ini = read_init(tmp_path / "b" / "init.toml")

@@ -39,7 +39,15 @@ def test_no_imu_topic(tmp_path, capsys):
     t, _, _ = _imu()
     p = synth.write_ulog(
         tmp_path / "a.ulg",
-        [synth.ULogTopic("vehicle_attitude", [("uint64_t", "timestamp", (t * 1e6).astype(np.uint64)), ("float", "q", np.tile([1.0, 0, 0, 0], (t.size, 1)))])],
+        [
+            synth.ULogTopic(
+                "vehicle_attitude",
+                [
+                    ("uint64_t", "timestamp", (t * 1e6).astype(np.uint64)),
+                    ("float", "q", np.tile([1.0, 0, 0, 0], (t.size, 1))),
+                ],
+            )
+        ],
     )
     rc, err = _run(capsys, "import", str(p), "-o", str(tmp_path / "o"))
     assert rc == 2 and "no IMU topic" in err and "sensor_combined" in err
@@ -48,11 +56,39 @@ def test_no_imu_topic(tmp_path, capsys):
 
 def test_several_instances_need_instance(tmp_path, capsys):
     t, dth, dv = _imu()
-    p = synth.write_ulog(tmp_path / "a.ulg", synth.px4_topics(t, dth, dv, imu_topic="vehicle_imu", instances=2))
-    rc, err = _run(capsys, "import", str(p), "-o", str(tmp_path / "o"), "--lat-deg", "1", "--lon-deg", "1", "--alt-m", "0")
+    p = synth.write_ulog(
+        tmp_path / "a.ulg", synth.px4_topics(t, dth, dv, imu_topic="vehicle_imu", instances=2)
+    )
+    rc, err = _run(
+        capsys,
+        "import",
+        str(p),
+        "-o",
+        str(tmp_path / "o"),
+        "--lat-deg",
+        "1",
+        "--lon-deg",
+        "1",
+        "--alt-m",
+        "0",
+    )
     assert rc == 2 and "vehicle_imu has 2 instances" in err and "--instance" in err
     _one_line(err)
-    rc, err = _run(capsys, "import", str(p), "-o", str(tmp_path / "o"), "--instance", "5", "--lat-deg", "1", "--lon-deg", "1", "--alt-m", "0")
+    rc, err = _run(
+        capsys,
+        "import",
+        str(p),
+        "-o",
+        str(tmp_path / "o"),
+        "--instance",
+        "5",
+        "--lat-deg",
+        "1",
+        "--lon-deg",
+        "1",
+        "--alt-m",
+        "0",
+    )
     assert rc == 2 and "no instance 5" in err
     # ArduPilot: IMU messages of two instances.
     msgs = synth.ardupilot_messages(t, dth * RATE, dv * RATE, instances=2)
@@ -112,7 +148,11 @@ def test_empty_topic(tmp_path, capsys):
     topics = synth.px4_topics(t, dth, dv)
     empty = synth.ULogTopic(
         "vehicle_air_data",
-        [("uint64_t", "timestamp", np.zeros(0, np.uint64)), ("float", "baro_alt_meter", np.zeros(0)), ("float", "baro_pressure_pa", np.zeros(0))],
+        [
+            ("uint64_t", "timestamp", np.zeros(0, np.uint64)),
+            ("float", "baro_alt_meter", np.zeros(0)),
+            ("float", "baro_pressure_pa", np.zeros(0)),
+        ],
     )
     sc = synth.ULogTopic("sensor_combined", [(ty, n, v[:0]) for ty, n, v in topics[0].fields])
     p = synth.write_ulog(tmp_path / "e.ulg", [sc, empty])

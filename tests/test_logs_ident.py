@@ -32,14 +32,20 @@ def test_allan_of_a_static_log_recovers_arw_and_bias_instability(tmp_path, capsy
     τ ≈ 100–1000 s (edf ≈ 10–70: s.e. ≈ 15 %) → tolerance 40 %."""
     cfg = {
         "preset": "ideal",
-        "gyro": {"arw_deg_rt_h": 0.5, "bias_instability_deg_h": 5.0, "bias_instability_tau_s": 30.0},
+        "gyro": {
+            "arw_deg_rt_h": 0.5,
+            "bias_instability_deg_h": 5.0,
+            "bias_instability_tau_s": 30.0,
+        },
         "accel": {"vrw_m_s_rt_h": 0.05},
     }
     rate = 20.0
     ds = imu.simulate_static(cfg, 2 * 3600.0, rate, seed=5)
     g = np.column_stack([ds[f"gyro_{a}_rad_s"].values for a in "xyz"])
     a = np.column_stack([ds[f"accel_{a}_m_s2"].values for a in "xyz"])
-    path = synth.write_dataflash(tmp_path / "static.bin", synth.ardupilot_messages(ds.t_s.values, g, a))
+    path = synth.write_dataflash(
+        tmp_path / "static.bin", synth.ardupilot_messages(ds.t_s.values, g, a)
+    )
     toml_path = tmp_path / "imu.toml"
     rc = cli.main(["allan", str(path), "-o", str(tmp_path / "a.png"), "--toml", str(toml_path)])
     out = capsys.readouterr().out
@@ -116,7 +122,9 @@ def test_calibrate_log_and_replay_compensation(tmp_path, capsys):
     cols |= {f"accel_{x}_m_s2": accel[:, i] for i, x in enumerate("xyz")}
     cols["imu_temp_c"] = temp
     p = write_table(tmp_path / "soak.parquet", cols)
-    rc = cli.main(["calibrate", "--log", str(p), "-o", str(tmp_path / "cal"), "--site-lat-deg", "45"])
+    rc = cli.main(
+        ["calibrate", "--log", str(p), "-o", str(tmp_path / "cal"), "--site-lat-deg", "45"]
+    )
     assert rc == 0, capsys.readouterr()
     table = tmp_path / "cal" / "thermal_calibration.toml"
     # Applying the table removes the thermal bias: the residual is the noise.
@@ -144,13 +152,28 @@ def test_calibrate_log_and_replay_compensation(tmp_path, capsys):
 def test_compensation_needs_a_temperature_column(tmp_path, capsys):
     t = np.arange(1, 201) / 100.0
     cols = {"t_s": t, **{f"gyro_{x}_rad_s": np.zeros(200) for x in "xyz"}}
-    cols |= {"accel_x_m_s2": np.zeros(200), "accel_y_m_s2": np.zeros(200), "accel_z_m_s2": np.full(200, -9.8)}
+    cols |= {
+        "accel_x_m_s2": np.zeros(200),
+        "accel_y_m_s2": np.zeros(200),
+        "accel_z_m_s2": np.full(200, -9.8),
+    }
     p = write_table(tmp_path / "imu.csv", cols)
     (tmp_path / "init.toml").write_text(
         "lat_deg = 45.0\nlon_deg = 0.0\nalt_m = 0.0\nv_east_m_s = 0.0\nv_north_m_s = 0.0\n"
         "v_up_m_s = 0.0\nheading_deg = 0.0\npitch_deg = 0.0\nroll_deg = 0.0\n"
     )
     (tmp_path / "t.toml").write_text("t_ref_c = 25.0\n")
-    rc = cli.main(["replay", str(p), "--init", str(tmp_path / "init.toml"), "--compensation", str(tmp_path / "t.toml"), "-o", str(tmp_path / "x.nc")])
+    rc = cli.main(
+        [
+            "replay",
+            str(p),
+            "--init",
+            str(tmp_path / "init.toml"),
+            "--compensation",
+            str(tmp_path / "t.toml"),
+            "-o",
+            str(tmp_path / "x.nc"),
+        ]
+    )
     err = capsys.readouterr().err
     assert rc == 2 and "imu_temp_c" in err
