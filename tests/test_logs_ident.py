@@ -177,3 +177,52 @@ def test_compensation_needs_a_temperature_column(tmp_path, capsys):
     )
     err = capsys.readouterr().err
     assert rc == 2 and "imu_temp_c" in err
+
+
+def test_replay_of_a_log_applies_the_compensation_table(tmp_path, capsys):
+    """A stationary unit warming 10 → 40 °C with known bias polynomials,
+    logged as PX4 vehicle_imu increments + vehicle_imu_status temperatures
+    (1 Hz). Without compensation the free SINS drifts by the bias
+    (≈ ½·b·t², hundreds of metres in 10 min); with the true table it keeps
+    the ideal IMU's solution (residual: 1-Hz temperature interpolation and
+    float32 storage)."""
+    from insloop import generate_trajectory
+    from insloop.tables import to_toml_text
+
+    spec = '[start]\nlat_deg = 45.0\nlon_deg = 10.0\nalt_m = 300.0\nspeed_m_s = 0.0\nheading_deg = 30.0\n\n[[segment]]\nkind = "hold"\nduration_s = 600.0\n'
+    ideal = generate_trajectory(spec, rate_hz=50.0)
+    inc = ideal.imu("increments")
+    t = inc["t_s"]
+    dt = 1.0 / 50.0
+    temp = 10.0 + 30.0 * t / t[-1]
+    x = temp - 25.0
+    ca = np.array([[2e-3, 1e-4, 0, 0], [-1e-3, 5e-5, 0, 0], [3e-3, -1e-4, 0, 0]])
+    cg = np.array([[2e-5, 1e-6, 0, 0], [-1e-5, 2e-6, 0, 0], [1e-5, 0, 0, 0]])
+    bias = lambda c: np.column_stack([np.polyval(c[i][::-1], x) for i in range(3)])  # noqa: E731
+    dth = np.column_stack([inc[f"dtheta_{a}_rad"] for a in "xyz"]) + bias(cg) * dt
+    dv = np.column_stack([inc[f"dv_{a}_m_s"] for a in "xyz"]) + bias(ca) * dt
+    tr = ideal.truth()
+    n = tr["t_s"].size
+    est = synth.px4_topics(
+        tr["t_s"] + 1.0, np.zeros((n, 3)), np.zeros((n, 3)), truth=tr, truth_every=5
+    )
+    imu_t = synth.px4_topics(t + 1.0, dth, dv, imu_topic="vehicle_imu", temp_c=temp)
+    path = synth.write_ulog(tmp_path / "warm.ulg", imu_t + est[1:])
+    table = {
+        "t_ref_c": 25.0,
+        "order": 1,
+        "accel_bias_poly_m_s2": ca.tolist(),
+        "gyro_bias_poly_rad_s": cg.tolist(),
+    }
+    (tmp_path / "table.toml").write_text(to_toml_text(table))
+    horiz = {}
+    for label, extra in (("raw", []), ("comp", ["--compensation", str(tmp_path / "table.toml")])):
+        out = tmp_path / f"{label}.nc"
+        rc = cli.main(["replay", str(path), "-o", str(out), "--no-report", *extra])
+        assert rc == 0, capsys.readouterr().err
+        import insloop
+
+        ds = insloop.load_result(out).dataset
+        horiz[label] = float(np.nanmax(np.hypot(ds.err_east_m.values, ds.err_north_m.values)))
+    assert horiz["raw"] > 100.0
+    assert horiz["comp"] < 0.01 * horiz["raw"]

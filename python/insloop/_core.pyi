@@ -100,6 +100,18 @@ def thermal_compensate(
     dt_s: float | None = None,
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
 
+# ---- compensation of recorded IMU data (crates/insloop-py/src/compensate.rs) ----
+
+def compensate_imu(
+    table_toml: str,
+    source: str,
+    temp_meas_c: npt.NDArray[np.float64],
+    gyro: npt.NDArray[np.float64],
+    accel: npt.NDArray[np.float64],
+    dt_s: npt.NDArray[np.float64] | None = None,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """corrected = (raw − b̂(T))/(1 + ŝ(T)) per row; increments over `dt_s` per row."""
+
 # ---- IMU error model (crates/insloop-py/src/imu.rs; issue 3) ----
 
 def imu_presets() -> list[str]:

@@ -2,6 +2,7 @@
 
 use pyo3::prelude::*;
 
+mod compensate;
 mod errors;
 mod flight;
 mod imu;
@@ -19,5 +20,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     flight::register(m)?;
     thermal::register(m)?;
     montecarlo::register(m)?;
+    compensate::register(m)?;
     Ok(())
 }

@@ -114,8 +114,9 @@ class FlightLog:
             a = np.column_stack([self.imu[c] for c in RATE_COLUMNS[3:]])
             return t, g, a
         per = self.imu["dt_s"][:, None]
+        per_a = self.imu.get("dt_accel_s", self.imu["dt_s"])[:, None]
         g = np.column_stack([self.imu[c] for c in INCREMENT_COLUMNS[:3]]) / per
-        a = np.column_stack([self.imu[c] for c in INCREMENT_COLUMNS[3:]]) / per
+        a = np.column_stack([self.imu[c] for c in INCREMENT_COLUMNS[3:]]) / per_a
         return t, g, a
 
     def summary(self) -> str:
@@ -310,36 +311,58 @@ def import_log(
     return written
 
 
+def _table_toml(table: Any) -> tuple[str, str]:
+    """(TOML text, source name) of a compensation table: a .toml/.json file
+    as ``insloop calibrate`` writes it, or a dict with the same keys."""
+    if isinstance(table, (str, Path)):
+        path = Path(table)
+        if not path.exists():
+            raise FileNotFoundError(2, "No such file", str(path))
+        if path.suffix.lower() == ".toml":
+            return path.read_text(encoding="utf-8"), str(path)
+        if path.suffix.lower() == ".json":
+            try:
+                doc = json.loads(path.read_text(encoding="utf-8"))
+            except json.JSONDecodeError as exc:
+                raise InputError(f"{path}: not valid JSON: {exc}") from None
+            doc.pop("units", None)
+            return to_toml_text(doc), str(path)
+        raise InputError(f"{path}: compensation tables are .toml or .json files")
+    if isinstance(table, dict):
+        return to_toml_text(table), "compensation table"
+    raise InputError(
+        f"compensation table: expected a file path or a dict, got {type(table).__name__}"
+    )
+
+
 def compensate_columns(imu: dict[str, np.ndarray], kind: str, table: Any) -> dict[str, np.ndarray]:
     """Apply a thermal compensation table to IMU columns that carry
-    ``imu_temp_c``: corrected = (raw − b̂(T))/(1 + ŝ(T)) (docs/arch-thermal.md).
-
-    Increments are compensated as rates over each row's own interval (the
-    model is linear in the bias, so this is exact for a varying interval).
+    ``imu_temp_c``: corrected = (raw − b̂(T))/(1 + ŝ(T)) (docs/arch-thermal.md),
+    in the core (``_core.compensate_imu``). Increments use the ``dt_s``
+    column as each row's interval when present, else the time differences.
     """
-    from ..thermal import compensate, load_table
+    from .. import _core
 
     if "imu_temp_c" not in imu:
         raise InputError("--compensation needs an IMU file with an imu_temp_c column")
-    tab = load_table(table) if isinstance(table, (str, Path)) else dict(table)
+    text, source = _table_toml(table)
     names = INCREMENT_COLUMNS if kind == "increments" else RATE_COLUMNS
     t = np.asarray(imu["t_s"], float)
-    g = np.column_stack([imu[c] for c in names[:3]]).astype(float)
-    a = np.column_stack([imu[c] for c in names[3:]]).astype(float)
+    g = np.ascontiguousarray(np.column_stack([imu[c] for c in names[:3]]), dtype=float)
+    a = np.ascontiguousarray(np.column_stack([imu[c] for c in names[3:]]), dtype=float)
+    temp = np.ascontiguousarray(imu["imu_temp_c"], dtype=float)
+    per = None
     if kind == "increments":
         per = imu.get("dt_s")
         if per is None:
             per = np.diff(np.concatenate([[t[0] - (t[1] - t[0])], t]))
-        per = np.asarray(per, float)[:, None]
-        g2, a2 = compensate(tab, imu["imu_temp_c"], g / per, a / per)
-        g2, a2 = g2 * per, a2 * per
-    else:
-        g2, a2 = compensate(tab, imu["imu_temp_c"], g, a)
+        per = np.ascontiguousarray(per, dtype=float)
+    g2, a2 = _core.compensate_imu(text, source, temp, g, a, per)
     out = dict(imu)
     for i, c in enumerate(names[:3]):
-        out[c] = np.asarray(g2)[:, i]
+        out[c] = g2[:, i]
     for i, c in enumerate(names[3:]):
-        out[c] = np.asarray(a2)[:, i]
+        out[c] = a2[:, i]
     return out
 
 

@@ -125,7 +125,10 @@ def bridge_imu(src: str, s: Stream, kind: str) -> tuple[Stream, int, float]:
     names = INCREMENT_COLUMNS if kind == "increments" else RATE_COLUMNS
     if kind == "increments":
         per = s.cols["dt_s"]
-        rates = np.column_stack([s.cols[c] / per for c in names])
+        per_a = s.cols.get("dt_accel_s", per)
+        rates = np.column_stack(
+            [s.cols[c] / (per if c.startswith("dtheta") else per_a) for c in names]
+        )
     else:
         rates = np.column_stack([s.cols[c] for c in names])
     pieces = [t[: gaps[0] + 1]]
@@ -147,8 +150,14 @@ def bridge_imu(src: str, s: Stream, kind: str) -> tuple[Stream, int, float]:
             cols[c] = v
         else:
             cols[c] = r
+    dtn = np.diff(np.concatenate([[tn[0] - (tn[1] - tn[0])], tn]))
     for c, v in s.cols.items():
-        if c not in cols:
+        if c in ("dt_s", "dt_accel_s"):
+            # An added sample covers the interval up to it.
+            w = np.empty(tn.size)
+            w[orig], w[~orig] = v, dtn[~orig]
+            cols[c] = w
+        elif c not in cols:
             cols[c] = np.interp(tn, t, v)
     return Stream(s.topic, tn, cols), int(tn.size - t.size), longest
 

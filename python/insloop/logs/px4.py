@@ -150,7 +150,7 @@ def read(path: Path, instance: int | None = None) -> RawLog:
         dt_a = d["accelerometer_integral_dt"].astype(float) * US
         dth = _vec(d, "gyro_rad") * dt_g[:, None]
         dv = _vec(d, "accelerometer_m_s2") * dt_a[:, None]
-        per = dt_g
+        per, per_a = dt_g, dt_a
     else:
         # vehicle_imu.msg: delta_angle (rad), delta_velocity (m/s) over
         # delta_angle_dt / delta_velocity_dt (µs), FRD body axes.
@@ -159,14 +159,16 @@ def read(path: Path, instance: int | None = None) -> RawLog:
         dth = _vec(d, "delta_angle")
         dv = _vec(d, "delta_velocity")
         per = d["delta_angle_dt"].astype(float) * US
+        per_a = d["delta_velocity_dt"].astype(float) * US
     imu_cols = {
         **{f"dtheta_{a}_rad": dth[:, i] for i, a in enumerate("xyz")},
         **{f"dv_{a}_m_s": dv[:, i] for i, a in enumerate("xyz")},
         "dt_s": np.where(per > 0, per, np.nan),
+        "dt_accel_s": np.where(per_a > 0, per_a, np.nan),
     }
     imu = Stream(imu_name if instance is None else f"vehicle_imu instance {instance}", t, imu_cols)
     check_times(src, imu)
-    bad = ~np.isfinite(imu_cols["dt_s"])
+    bad = ~np.isfinite(imu_cols["dt_s"]) | ~np.isfinite(imu_cols["dt_accel_s"])
     if bad.any():
         i = int(np.argmax(bad))
         raise InputError(
