@@ -90,6 +90,43 @@ def test_several_instances_need_instance(tmp_path, capsys):
         "0",
     )
     assert rc == 2 and "no instance 5" in err
+    rc, err = _run(
+        capsys,
+        "import",
+        str(p),
+        "-o",
+        str(tmp_path / "o1"),
+        "--instance",
+        "1",
+        "--lat-deg",
+        "1",
+        "--lon-deg",
+        "1",
+        "--alt-m",
+        "0",
+    )
+    # Instance 1 imports; this log has no estimate, so no reference or init.toml.
+    assert rc == 0, err
+    assert (tmp_path / "o1" / "imu.parquet").exists() and not (
+        tmp_path / "o1" / "init.toml"
+    ).exists()
+    rc, err = _run(
+        capsys,
+        "replay",
+        str(p),
+        "-o",
+        str(tmp_path / "r.nc"),
+        "--instance",
+        "1",
+        "--lat-deg",
+        "1",
+        "--lon-deg",
+        "1",
+        "--alt-m",
+        "0",
+    )
+    assert rc == 2 and "no attitude/velocity estimate" in err
+    _one_line(err)
     # ArduPilot: IMU messages of two instances.
     msgs = synth.ardupilot_messages(t, dth * RATE, dv * RATE, instances=2)
     b = synth.write_dataflash(tmp_path / "a.bin", msgs)

@@ -127,6 +127,7 @@ def test_calibrate_log_and_replay_compensation(tmp_path, capsys):
     )
     assert rc == 0, capsys.readouterr()
     table = tmp_path / "cal" / "thermal_calibration.toml"
+    assert (tmp_path / "cal" / "thermal_calibration.png").exists()
     # Applying the table removes the thermal bias: the residual is the noise.
     comp = compensate_columns(cols, "rates", table)
     a2 = np.column_stack([comp[f"accel_{x}_m_s2"] for x in "xyz"])

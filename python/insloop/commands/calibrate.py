@@ -95,6 +95,8 @@ def _from_log(args: argparse.Namespace) -> int:
     name = f"thermal_calibration.{args.format}"
     text = fit.to_toml() if args.format == "toml" else fit.to_json()
     print(f"  table -> {write_text(out / name, text)}")
+    if not args.no_plot:
+        print(f"  plot  -> {fit.plot(out / 'thermal_calibration.png')}")
     return 0
 
 

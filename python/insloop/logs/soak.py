@@ -46,6 +46,52 @@ class SoakFit:
     residual_rms: dict[str, np.ndarray]
     temp_range_c: tuple[float, float]
     bins: int
+    # 1-s bin means: temperature (n,), observed bias (raw − true) per sensor (n, 3)
+    temp_bins_c: np.ndarray | None = None
+    observed: dict[str, np.ndarray] | None = None
+
+    def plot(self, path: Any) -> Any:
+        """PNG of the observed bias (bin means) and the fitted polynomial vs
+        temperature, per sensor and axis."""
+        from pathlib import Path
+
+        from matplotlib.figure import Figure
+
+        if self.temp_bins_c is None or self.observed is None:
+            raise InputError("no bin data to plot")
+        fig = Figure(figsize=(12, 6))
+        axes = fig.subplots(2, 3, sharex=True)
+        grid = np.linspace(self.temp_range_c[0], self.temp_range_c[1], 200)
+        x = grid - self.table["t_ref_c"]
+        for row, (sensor, key, k, unit) in enumerate(
+            (
+                ("accel", "accel_bias_poly_m_s2", 1e3, "mm/s²"),
+                ("gyro", "gyro_bias_poly_rad_s", 1e6, "µrad/s"),
+            )
+        ):
+            c = np.asarray(self.table[key])
+            for i, ax_name in enumerate("xyz"):
+                ax = axes[row, i]
+                ax.plot(
+                    self.temp_bins_c,
+                    k * self.observed[sensor][:, i],
+                    ".",
+                    ms=2,
+                    color="0.5",
+                    label="observed (1-s means)",
+                )
+                ax.plot(grid, k * np.polyval(c[i][::-1], x), "r-", label="fit")
+                ax.set_title(f"{sensor} {ax_name}")
+                ax.set_ylabel(f"bias, {unit}")
+                if row == 1:
+                    ax.set_xlabel("imu_temp_c, °C")
+                if i == 0 and row == 0:
+                    ax.legend(fontsize=8)
+        fig.suptitle(f"Static soak: bias vs temperature (order {self.table['order']})")
+        fig.tight_layout()
+        path = Path(path)
+        fig.savefig(path, dpi=90)
+        return path
 
     def to_toml(self) -> str:
         from ..thermal import TABLE_UNITS
@@ -132,6 +178,7 @@ def fit_soak(
     a = np.vander(x, order + 1, increasing=True)
     table: dict[str, Any] = {"t_ref_c": float(t_ref_c), "order": int(order)}
     rms = {}
+    observed = {}
     for sensor, data, key in (
         ("accel", ab, "accel_bias_poly_m_s2"),
         ("gyro", gb, "gyro_bias_poly_rad_s"),
@@ -140,6 +187,7 @@ def fit_soak(
         sig = np.zeros((3, 4))
         res_rms = np.zeros(3)
         y = data - truths[sensor]
+        observed[sensor] = y
         for i in range(3):
             c, *_ = np.linalg.lstsq(a, y[:, i], rcond=None)
             r = y[:, i] - a @ c
@@ -154,4 +202,4 @@ def fit_soak(
         rms[sensor] = res_rms
     table["accel_scale_poly_ppm"] = np.zeros((3, 4)).tolist()
     table["gyro_scale_poly_ppm"] = np.zeros((3, 4)).tolist()
-    return SoakFit(table, rms, (float(tb.min()), float(tb.max())), int(tb.size))
+    return SoakFit(table, rms, (float(tb.min()), float(tb.max())), int(tb.size), tb, observed)
