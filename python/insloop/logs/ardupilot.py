@@ -37,82 +37,162 @@ TYPES = [
 ]
 
 
-def _read(path: Path) -> tuple[dict[str, list[dict]], float]:
+def _dtype(fmt) -> np.dtype:
+    """numpy layout of one message body from DFReader's struct format."""
+    from pymavlink.DFReader import FORMAT_TO_STRUCT
+
+    fields = []
+    for col, c in zip(fmt.columns, fmt.msg_fmts, strict=False):
+        code = FORMAT_TO_STRUCT[c][0]
+        if code.endswith("s"):
+            fields.append((col, f"S{code[:-1]}"))
+        elif code == "e":
+            fields.append((col, "<f2"))
+        else:
+            fields.append((col, "<" + code))
+    return np.dtype(fields)
+
+
+def _read(path: Path) -> dict[str, dict[str, np.ndarray]]:
+    """{message name: {column: array}} of the messages in TYPES.
+
+    DFReader indexes the file (message offsets per type, FMT definitions);
+    the bodies are then gathered in one numpy pass per type with DFReader's
+    format multipliers applied (``L`` 1e-7, ``c``/``C``/``e``/``E`` 0.01) —
+    per-message Python parsing would take ~70 µs a message.
+    """
     require("pymavlink", "pymavlink", "ArduPilot DataFlash logs")
     from pymavlink import DFReader
 
+    class Indexer(DFReader.DFReader_binary):
+        # DFReader's clock set-up parses messages one by one until it finds a
+        # GPS time (the whole file when there is none); we use TimeUS only.
+        def init_clock(self):
+            self.clock = DFReader.DFReaderClock_usec()
+
     err = io.StringIO()
-    msgs: dict[str, list[dict]] = {}
-    last = 0.0
     with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
         try:
-            r = DFReader.DFReader_binary(str(path), zero_time_base=False)
+            r = Indexer(str(path), zero_time_base=False)
         except Exception as exc:
             raise InputError(f"{path}: not a readable DataFlash log ({exc})") from None
-        if not r.formats or len(r.formats) <= 1:
-            raise InputError(f"{path}: not a DataFlash log (no FMT messages found)")
-        while True:
-            try:
-                m = r.recv_match(type=TYPES)
-            except Exception as exc:
-                raise InputError(
-                    f"{path}: corrupt DataFlash data after t = {last:.6f} s ({exc})"
-                ) from None
-            if m is None:
-                break
-            d = m.to_dict()
-            if "TimeUS" in d:
-                last = d["TimeUS"] * US
-            msgs.setdefault(m.get_type(), []).append(d)
-        left = r.data_len - r.offset
-    text = err.getvalue()
-    if "Skipped" in text or "Failed to parse" in text:
+    if len(r.formats) <= 1 or not getattr(r, "name_to_id", None):
+        raise InputError(f"{path}: not a DataFlash log (no FMT messages found)")
+    buf = np.frombuffer(r.data_map, dtype=np.uint8)
+    msgs: dict[str, dict[str, np.ndarray]] = {}
+    for name in TYPES:
+        tid = r.name_to_id.get(name)
+        if tid is None or not r.offsets[tid]:
+            continue
+        fmt = r.formats[tid]
+        offs = np.asarray(r.offsets[tid], dtype=np.int64)
+        whole = offs + fmt.len <= buf.size
+        offs = offs[whole]
+        body = buf[offs[:, None] + np.arange(3, fmt.len)]
+        rec = np.ascontiguousarray(body).view(_dtype(fmt)).ravel()
+        cols = {}
+        for col, mult in zip(fmt.columns, fmt.msg_mults, strict=False):
+            v = rec[col]
+            if v.dtype.kind in "iuf":
+                v = v.astype(np.float64) * (1.0 if mult is None else mult)
+            cols[col] = v
+        msgs[name] = cols
+    _check_tiling(path, r, buf, msgs, err.getvalue())
+    return msgs
+
+
+def _time_before(msgs: dict, byte: int, offsets: dict[str, np.ndarray]) -> float:
+    """Latest TimeUS (s) of the messages read that start before `byte`."""
+    best = 0.0
+    for name, offs in offsets.items():
+        t = msgs.get(name, {}).get("TimeUS")
+        if t is None or not t.size:
+            continue
+        k = int(np.searchsorted(offs[: t.size], byte)) - 1
+        if k >= 0:
+            best = max(best, float(t[k]) * US)
+    return best
+
+
+def _check_tiling(path: Path, r, buf: np.ndarray, msgs: dict, text: str) -> None:
+    """Messages must follow each other byte for byte: a hole is corrupt data
+    (DFReader's indexer skips it silently), a cut last message a truncated
+    log. Trailing 0x00/0xFF padding (block-based logs) is accepted."""
+    starts, lengths = [], []
+    for tid, offs in enumerate(r.offsets):
+        if offs and tid in r.formats:
+            starts.append(np.asarray(offs, dtype=np.int64))
+            lengths.append(np.full(len(offs), r.formats[tid].len, dtype=np.int64))
+    if not starts:
+        raise InputError(f"{path}: not a DataFlash log (no messages found)")
+    o = np.concatenate(starts)
+    ln = np.concatenate(lengths)
+    order = np.argsort(o, kind="stable")
+    o, ln = o[order], ln[order]
+    by_name = {}
+    for name in msgs:
+        tid = r.name_to_id[name]
+        by_name[name] = np.asarray(r.offsets[tid], dtype=np.int64)
+    end = o + ln
+    hole = np.flatnonzero(o[1:] != end[:-1])
+    first_bad = None
+    if o[0] != 0:
+        first_bad = 0
+    elif hole.size:
+        first_bad = int(end[hole[0]])
+    if first_bad is not None or "bad header" in text or "unknown msg type" in text:
+        at = first_bad if first_bad is not None else int(end[-1])
         raise InputError(
-            f"{path}: corrupt DataFlash data ({text.strip().splitlines()[0]}); "
-            f"the last good message before it is at t = {last:.6f} s"
+            f"{path}: corrupt DataFlash data at byte {at}; the last good message before it is at "
+            f"t = {_time_before(msgs, at, by_name):.6f} s"
         )
-    if left > 0:
+    tail = buf[min(int(end[-1]), buf.size) :]
+    if end[-1] > buf.size or (tail.size and not (np.all(tail == 0) or np.all(tail == 0xFF))):
         raise InputError(
-            f"{path}: the log is truncated: {left} byte(s) of an incomplete message after t = {last:.6f} s"
+            f"{path}: the log is truncated: an incomplete message at its end, after t = "
+            f"{_time_before(msgs, int(o[-1]) + 1, by_name):.6f} s"
         )
-    return msgs, last
 
 
-def _arr(rows: list[dict], key: str) -> np.ndarray:
-    return np.array([r[key] for r in rows], dtype=np.float64)
+def _arr(tab: dict[str, np.ndarray], key: str) -> np.ndarray:
+    return np.asarray(tab[key], dtype=np.float64)
 
 
-def _t(rows: list[dict]) -> np.ndarray:
-    return _arr(rows, "TimeUS") * US
+def _t(tab: dict[str, np.ndarray]) -> np.ndarray:
+    return _arr(tab, "TimeUS") * US
 
 
-def _instance(rows: list[dict], key: str = "I") -> dict[int, list[dict]]:
-    out: dict[int, list[dict]] = {}
-    for r in rows:
-        out.setdefault(int(r.get(key, 0)), []).append(r)
-    return out
+def _size(tab: dict[str, np.ndarray] | None) -> int:
+    return 0 if not tab else len(next(iter(tab.values())))
 
 
-def _first(msgs: dict, name: str, key: str = "I") -> list[dict] | None:
-    rows = msgs.get(name)
-    if not rows:
+def _instance(tab: dict[str, np.ndarray], key: str = "I") -> dict[int, dict[str, np.ndarray]]:
+    if key not in tab:
+        return {0: tab}
+    ids = tab[key].astype(int)
+    return {int(i): {c: v[ids == i] for c, v in tab.items()} for i in np.unique(ids)}
+
+
+def _first(msgs: dict, name: str, key: str = "I") -> dict[str, np.ndarray] | None:
+    tab = msgs.get(name)
+    if not _size(tab):
         return None
-    inst = _instance(rows, key)
+    inst = _instance(tab, key)
     return inst[min(inst)]
 
 
 def read(path: Path, instance: int | None = None) -> RawLog:
     src = str(path)
-    msgs, _ = _read(path)
+    msgs = _read(path)
     notes: list[str] = []
     # ---- IMU: one IMU message type with an instance field I (ArduPilot ≥ 4.0),
     # or IMU, IMU2, IMU3 (older logs).
     imus: dict[int, list[dict]] = {}
-    if msgs.get("IMU") and "I" in msgs["IMU"][0]:
+    if _size(msgs.get("IMU")) and "I" in msgs["IMU"]:
         imus = _instance(msgs["IMU"])
     else:
         for i, name in enumerate(("IMU", "IMU2", "IMU3")):
-            if msgs.get(name):
+            if _size(msgs.get(name)):
                 imus[i] = msgs[name]
     if not imus:
         raise InputError(f"{src}: no IMU message (IMU, IMU2) in the log")
@@ -131,7 +211,7 @@ def read(path: Path, instance: int | None = None) -> RawLog:
     # IMU: GyrX..GyrZ rad/s, AccX..AccZ m/s² (FRD body axes), T °C, TimeUS µs.
     cols = {f"gyro_{a}_rad_s": _arr(rows, f"Gyr{a.upper()}") for a in "xyz"}
     cols.update({f"accel_{a}_m_s2": _arr(rows, f"Acc{a.upper()}") for a in "xyz"})
-    if "T" in rows[0]:
+    if "T" in rows:
         cols["imu_temp_c"] = _arr(rows, "T")
         notes.append(f"imu_temp_c from IMU.T of instance {instance}")
     imu = Stream(f"IMU instance {instance}", _t(rows), cols)
@@ -139,9 +219,9 @@ def read(path: Path, instance: int | None = None) -> RawLog:
     # ---- the autopilot's estimate: attitude ATT (deg; AHR2 if no ATT),
     # position POS (Lat/Lng deg, Alt m AMSL), velocity XKF1 (VN, VE, VD m/s NED).
     att = pos = vel = None
-    rows = msgs.get("ATT") or msgs.get("AHR2") or msgs.get("AHRS2")
+    name = next((n for n in ("ATT", "AHR2", "AHRS2") if _size(msgs.get(n))), None)
+    rows = msgs.get(name) if name else None
     if rows:
-        name = "ATT" if msgs.get("ATT") else "AHR2"
         att = Stream(
             name,
             _t(rows),
@@ -189,7 +269,7 @@ def read(path: Path, instance: int | None = None) -> RawLog:
         }
         t = _t(rows)
         gpa = _first(msgs, "GPA")
-        if gpa and len(gpa) == len(rows):
+        if gpa and _size(gpa) == _size(rows):
             g["pos_sd_east_m"] = g["pos_sd_north_m"] = _arr(gpa, "HAcc")
             g["pos_sd_up_m"] = _arr(gpa, "VAcc")
             g["vel_sd_m_s"] = _arr(gpa, "SAcc")
