@@ -185,6 +185,11 @@ def test_ardupilot_log_reads_and_replays(ap_log, truth):
     np.testing.assert_allclose(
         g["v_up_m_s"], np.interp(g["t_s"] - T0_S, tr["t_s"], tr["v_up_m_s"]), atol=1e-5
     )
+    # MAG milligauss → gauss; ARSP m/s.
+    assert np.median(log.mag["mag_x_gauss"]) == pytest.approx(0.5)
+    # (the synthetic ARSP carries the truth's horizontal speed)
+    want = np.median(np.hypot(tr["v_east_m_s"], tr["v_north_m_s"]))
+    assert np.median(log.airspeed["airspeed_meas_m_s"]) == pytest.approx(want, rel=1e-6)
     res = replay_log(log)
     h = np.hypot(res.dataset.err_east_m.values, res.dataset.err_north_m.values)
     # The reference attitude is quantised to 0.01°, so the start heading is off
@@ -270,6 +275,35 @@ def test_window_and_dropouts(tmp_path, px4_log):
         log = read_log(SMALL, lat_deg=47.4, lon_deg=8.5, alt_m=500.0)
         assert log.filled_samples > 0
         read_imu(log.imu_columns())  # passes the replay's gap check
+        # Δv/dt gives back sensor_combined.accelerometer_m_s2 at the logged
+        # samples (float32 values, so to float32 precision).
+        from pyulog import ULog
+
+        d = ULog(str(SMALL), ["sensor_combined"]).get_dataset("sensor_combined").data
+        t_log = d["timestamp"] * 1e-6
+        raw = np.column_stack([d[f"accelerometer_m_s2[{i}]"] for i in range(3)])
+        t, _, acc = log.rates()
+        orig = np.isin(t, t_log)
+        idx = np.searchsorted(t_log, t[orig])
+        np.testing.assert_allclose(acc[orig], raw[idx], rtol=1e-6, atol=1e-6)
+        # A unit at rest on the bench: |f| ≈ g to its calibration (2 % here).
+        assert 9.5 < np.median(np.linalg.norm(acc, axis=1)) < 10.1
+
+
+def test_real_bench_log_sensors_in_si_units():
+    """sample_log_small (CubeOrange, older PX4): vehicle_gps_position with
+    int32 1e-7 deg / mm fields, vehicle_magnetometer in gauss, airspeed."""
+    if not SMALL.exists():
+        pytest.skip("sample log not available")
+    log = read_log(SMALL, lat_deg=47.4, lon_deg=8.5, alt_m=500.0)
+    g = log.gnss
+    assert 30.0 < np.median(g["lat_deg"]) < 70.0 and -20.0 < np.median(g["lon_deg"]) < 40.0
+    assert -100.0 < np.median(g["alt_m"]) < 3000.0  # mm → m
+    # The geomagnetic field is 0.25 … 0.65 gauss at the surface (IGRF).
+    m = np.column_stack([log.mag[f"mag_{a}_gauss"] for a in "xyz"])
+    assert 0.2 < np.median(np.linalg.norm(m, axis=1)) < 0.7
+    assert "airspeed_meas_m_s" in log.airspeed
+    assert 80_000.0 < np.median(log.baro["pressure_pa"]) < 110_000.0
 
 
 def test_gnss_aided_is_not_available_yet(px4_log, capsys):

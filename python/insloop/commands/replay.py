@@ -20,7 +20,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--init",
-        help="initial state (TOML); required for IMU files, optional for logs (default: the log's estimate)",
+        help="initial state (TOML); required for IMU files; for logs its position is used "
+        "when the log has no global position (attitude and velocity come from the log)",
     )
     p.add_argument(
         "--truth", help="reference trajectory (t_s + initial-state keys) to compute errors against"

@@ -597,4 +597,36 @@ def ardupilot_messages(
                     },
                 )
             )
+            # MAG in milligauss (a 0.5 G field along body x) and ARSP (m/s).
+            out.append(
+                DFMessage(
+                    146,
+                    "MAG",
+                    "QBhhhB",
+                    ["TimeUS", "I", "MagX", "MagY", "MagZ", "Health"],
+                    {
+                        "TimeUS": g,
+                        "I": np.zeros(k),
+                        "MagX": np.full(k, 500.0),
+                        "MagY": np.zeros(k),
+                        "MagZ": np.zeros(k),
+                        "Health": np.ones(k),
+                    },
+                )
+            )
+            out.append(
+                DFMessage(
+                    147,
+                    "ARSP",
+                    "QBffB",
+                    ["TimeUS", "I", "Airspeed", "DiffPress", "H"],
+                    {
+                        "TimeUS": g,
+                        "I": np.zeros(k),
+                        "Airspeed": np.hypot(vn, ve),
+                        "DiffPress": np.zeros(k),
+                        "H": np.ones(k),
+                    },
+                )
+            )
     return out
