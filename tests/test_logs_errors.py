@@ -149,6 +149,11 @@ def test_time_reset_and_jump(tmp_path, capsys):
     rc, err = _run(capsys, "allan", str(p), "-o", str(tmp_path / "a.png"))
     assert rc == 2 and "time jumps" in err and f"t = {t[299]:.6f} s" in err
     _one_line(err)
+    # The advice works: a window before the jump reads.
+    from insloop.logs import read_log
+
+    log = read_log(p, end_s=float(t[299]), reference=False)
+    assert log.imu["t_s"][-1] == pytest.approx(t[299])
 
 
 def test_truncated_and_corrupt_logs(tmp_path, capsys):

@@ -78,7 +78,7 @@ def check_times(src: str, s: Stream, *, what: str = "") -> None:
         i = int(np.argmax(back))
         raise InputError(
             f"{at(src, s.topic, float(t[i + 1]))}: time goes back from {t[i]:.6f} s "
-            "(a clock reset); cut the log with --start/--end"
+            "(a clock reset: insloop reads a log with one continuous clock; split the log)"
         )
 
 
