@@ -20,6 +20,7 @@ pub mod ins;
 pub mod montecarlo;
 pub mod rng;
 pub mod scenario;
+pub mod sensors;
 pub mod sim;
 pub mod thermal;
 pub mod trajectory;

@@ -1,0 +1,300 @@
+//! Barometric altimeter: static pressure with sensor errors, and the pressure
+//! altitude a flight controller derives from it with the *standard* atmosphere.
+//!
+//! Measurement chain, in this order:
+//! 1. first-order lag of the true static pressure (static port and tubing),
+//!    advanced every IMU step by its exact zero-order-hold discretisation
+//!    y_k = y_{k−1} + (1 − e^{−Δt/τ})(p_k − y_{k−1});
+//! 2. + constant bias (a fixed part plus a per-run draw from `baro.bias`)
+//!    + temperature coefficient · (T_board − T_ref) + white noise (`baro.noise`);
+//! 3. quantisation to the output resolution q: round(p/q)·q;
+//! 4. pressure altitude from the U.S. Standard Atmosphere 1976 troposphere
+//!    inverted (no temperature offset, sea-level 101 325 Pa) — see
+//!    [`pressure_altitude_m`]. On a non-standard day the pressure altitude
+//!    therefore differs from the true height as a real altimeter's does.
+//!
+//! Note for the loop: `environment::atmosphere::Isa` keeps the pressure the
+//! standard function of height under its temperature offset (the performance
+//! convention). A barometer fed from it sees no non-standard-day error; the
+//! hydrostatic pressure of an ISA + ΔT column is [`isa_offset_day_pressure_pa`].
+
+use super::timing::{DelayLine, EpochClock};
+use super::SensorTruth;
+use crate::environment::atmosphere::{G0, H_TROPOPAUSE_M, LAPSE_K_M, P0_PA, R0_M, R_AIR, T0_K};
+use crate::error::{Error, Result};
+use crate::rng::{self, StreamRng};
+use rand_distr::{Distribution, StandardNormal};
+use serde::{Deserialize, Serialize};
+
+/// g0 M0 / (R* |L|) = 5.255 88, the exponent of USSA 1976 eq. 33a.
+fn isa_exponent() -> f64 {
+    -G0 / (R_AIR * LAPSE_K_M)
+}
+
+/// Pressure altitude, m (geometric height of the standard atmosphere with this
+/// static pressure): the inverse of `Isa::sample(..).pressure_pa` with no offset.
+/// USSA 1976 eq. 33a inverted, T = T0 (p/P0)^{1/5.25588}, H = (T − T0)/L
+/// (geopotential, clamped to the tropopause as the forward model is), then
+/// z = r0 H/(r0 − H) (eq. 18 inverted).
+pub fn pressure_altitude_m(pressure_pa: f64) -> f64 {
+    let t = T0_K * (pressure_pa / P0_PA).powf(1.0 / isa_exponent());
+    let h = ((t - T0_K) / LAPSE_K_M).min(H_TROPOPAUSE_M);
+    R0_M * h / (R0_M - h)
+}
+
+/// Static pressure, Pa, at geometric height `alt_m` in a column whose
+/// temperature is the standard one plus `temperature_offset_k` at every height,
+/// with the standard sea-level pressure: the hydrostatic equation
+/// dp/p = −g0 dH/(R (T_std(H) + ΔT)) integrated from sea level gives
+/// p = P0 [(T0 + ΔT + L H)/(T0 + ΔT)]^{g0/(R |L|)}.
+pub fn isa_offset_day_pressure_pa(alt_m: f64, temperature_offset_k: f64) -> f64 {
+    let h = (R0_M * alt_m / (R0_M + alt_m)).min(H_TROPOPAUSE_M);
+    let t0 = T0_K + temperature_offset_k;
+    P0_PA * ((t0 + LAPSE_K_M * h) / t0).powf(isa_exponent())
+}
+
+/// |dH/dp| of the standard atmosphere at pressure `p`, m/Pa: R T_std/(g0 p)
+/// (hydrostatic equation, geopotential metres; the geometric factor differs
+/// from 1 by < 0.1 % below 3 km).
+pub fn altitude_per_pascal_m(pressure_pa: f64) -> f64 {
+    let t = T0_K * (pressure_pa / P0_PA).powf(1.0 / isa_exponent());
+    R_AIR * t / (G0 * pressure_pa)
+}
+
+/// Names of the built-in presets.
+pub const PRESETS: &[&str] = &["ideal", "ms5611", "bmp388"];
+
+/// Barometer configuration (scenario key `baro`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BaroConfig {
+    /// Output rate, Hz.
+    pub rate_hz: f64,
+    /// Delay from the time of validity to delivery, s (rounded up to the IMU step).
+    pub latency_s: f64,
+    /// Fixed pressure bias, Pa.
+    pub bias_pa: f64,
+    /// 1σ of the per-run constant bias drawn at start-up, Pa.
+    pub bias_sd_pa: f64,
+    /// White noise 1σ per sample, Pa.
+    pub noise_sd_pa: f64,
+    /// Output resolution, Pa (0: none).
+    pub quantisation_pa: f64,
+    /// Time constant of the first-order lag, s (0: none).
+    pub lag_tau_s: f64,
+    /// Pressure error per °C of board temperature above `reference_temp_c`, Pa/°C.
+    pub temp_coeff_pa_per_c: f64,
+    /// Board temperature at which the temperature error is zero, °C.
+    pub reference_temp_c: f64,
+}
+
+impl Default for BaroConfig {
+    fn default() -> Self {
+        Self::ms5611()
+    }
+}
+
+impl BaroConfig {
+    /// No errors, no lag, no latency, 50 Hz.
+    pub fn ideal() -> Self {
+        Self {
+            rate_hz: 50.0,
+            latency_s: 0.0,
+            bias_pa: 0.0,
+            bias_sd_pa: 0.0,
+            noise_sd_pa: 0.0,
+            quantisation_pa: 0.0,
+            lag_tau_s: 0.0,
+            temp_coeff_pa_per_c: 0.0,
+            reference_temp_c: 25.0,
+        }
+    }
+
+    /// TE Connectivity MS5611-01BA03 (data sheet DA5611-01BA03): resolution
+    /// 0.012 mbar RMS at OSR 4096 → noise 1.2 Pa [DS]; output in 0.01 mbar
+    /// steps → 1 Pa [DS]; absolute accuracy ±1.5 mbar at 25 °C taken as 3σ of
+    /// the per-run bias → 50 Pa [DS, interpretation]; the error band widens
+    /// from ±1.5 to ±2.5 mbar over −20…85 °C, i.e. ~1 mbar per 60 °C → 1.5 Pa/°C
+    /// [derived from DS]; conversion 8.22 ms at OSR 4096 for each of D1, D2 →
+    /// 50 Hz [DS]; static-port lag 0.05 s [assumed].
+    pub fn ms5611() -> Self {
+        Self {
+            rate_hz: 50.0,
+            latency_s: 0.01,
+            bias_pa: 0.0,
+            bias_sd_pa: 50.0,
+            noise_sd_pa: 1.2,
+            quantisation_pa: 1.0,
+            lag_tau_s: 0.05,
+            temp_coeff_pa_per_c: 1.5,
+            reference_temp_c: 25.0,
+        }
+    }
+
+    /// Bosch BMP388 (data sheet BST-BMP388-DS001): absolute accuracy ±0.5 hPa
+    /// taken as 3σ → bias 1σ ≈ 17 Pa [DS, interpretation]; temperature
+    /// coefficient of offset ±0.75 Pa/K [DS]; output resolution 0.016 Pa [DS];
+    /// noise 0.9 Pa, the order of the data sheet's figure at ×8 pressure
+    /// oversampling without the IIR filter [assumed]; 50 Hz of its up-to-200 Hz
+    /// output data rates [DS]; static-port lag 0.05 s [assumed].
+    pub fn bmp388() -> Self {
+        Self {
+            rate_hz: 50.0,
+            latency_s: 0.01,
+            bias_pa: 0.0,
+            bias_sd_pa: 17.0,
+            noise_sd_pa: 0.9,
+            quantisation_pa: 0.016,
+            lag_tau_s: 0.05,
+            temp_coeff_pa_per_c: 0.75,
+            reference_temp_c: 25.0,
+        }
+    }
+
+    /// A built-in preset by name (see [`PRESETS`]).
+    pub fn preset(name: &str) -> Result<Self> {
+        match name {
+            "ideal" => Ok(Self::ideal()),
+            "ms5611" => Ok(Self::ms5611()),
+            "bmp388" => Ok(Self::bmp388()),
+            _ => Err(Error::config(
+                "baro.preset",
+                format!(
+                    "unknown barometer preset {name:?}; known: {}",
+                    PRESETS.join(", ")
+                ),
+            )),
+        }
+    }
+
+    pub fn validate(&self, key: &str) -> Result<()> {
+        let check = |name: &str, x: f64, lo: f64, hi: f64| -> Result<()> {
+            if x.is_finite() && (lo..=hi).contains(&x) {
+                Ok(())
+            } else {
+                Err(Error::config(
+                    format!("{key}.{name}"),
+                    format!("must be within {lo}…{hi}, got {x}"),
+                ))
+            }
+        };
+        if !(self.rate_hz.is_finite() && self.rate_hz > 0.0 && self.rate_hz <= 1000.0) {
+            return Err(Error::config(
+                format!("{key}.rate_hz"),
+                format!("must be > 0 and ≤ 1000 Hz, got {}", self.rate_hz),
+            ));
+        }
+        check("latency_s", self.latency_s, 0.0, 2.0)?;
+        check("bias_pa", self.bias_pa, -5000.0, 5000.0)?;
+        check("bias_sd_pa", self.bias_sd_pa, 0.0, 5000.0)?;
+        check("noise_sd_pa", self.noise_sd_pa, 0.0, 1000.0)?;
+        check("quantisation_pa", self.quantisation_pa, 0.0, 1000.0)?;
+        check("lag_tau_s", self.lag_tau_s, 0.0, 100.0)?;
+        check(
+            "temp_coeff_pa_per_c",
+            self.temp_coeff_pa_per_c,
+            -100.0,
+            100.0,
+        )?;
+        check("reference_temp_c", self.reference_temp_c, -80.0, 150.0)?;
+        Ok(())
+    }
+}
+
+/// One barometer sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BaroMeasurement {
+    /// Time of validity, s.
+    pub t_valid_s: f64,
+    /// Indicated static pressure, Pa.
+    pub pressure_pa: f64,
+    /// Pressure altitude (standard atmosphere), m.
+    pub pressure_alt_m: f64,
+    /// 1σ of the per-sample (white + quantisation) pressure error, Pa:
+    /// √(σ_n² + q²/12). Bias and temperature error are not in it.
+    pub pressure_sd_pa: f64,
+    /// The same in pressure-altitude metres at this pressure.
+    pub pressure_alt_sd_m: f64,
+}
+
+#[derive(Clone, Debug)]
+pub struct Baro {
+    cfg: BaroConfig,
+    clock: EpochClock,
+    line: DelayLine<BaroMeasurement>,
+    rng_noise: StreamRng,
+    /// Fixed + drawn bias, Pa.
+    bias_pa: f64,
+    /// Lag gain 1 − e^{−Δt/τ} (1 without a lag).
+    lag_gain: f64,
+    /// Lagged pressure, Pa (None before the first step).
+    lagged_pa: Option<f64>,
+}
+
+impl Baro {
+    pub const KEY: &'static str = "baro";
+
+    pub fn new(cfg: &BaroConfig, dt_s: f64, seed: u64, run: u64) -> Result<Self> {
+        cfg.validate(Self::KEY)?;
+        let clock = EpochClock::new(cfg.rate_hz, cfg.latency_s, dt_s, Self::KEY)?;
+        let mut rng_bias = rng::stream(seed, run, "baro.bias");
+        let b: f64 = StandardNormal.sample(&mut rng_bias);
+        let lag_gain = if cfg.lag_tau_s > 0.0 {
+            1.0 - (-dt_s / cfg.lag_tau_s).exp()
+        } else {
+            1.0
+        };
+        Ok(Self {
+            cfg: *cfg,
+            clock,
+            line: DelayLine::default(),
+            rng_noise: rng::stream(seed, run, "baro.noise"),
+            bias_pa: cfg.bias_pa + cfg.bias_sd_pa * b,
+            lag_gain,
+            lagged_pa: None,
+        })
+    }
+
+    pub fn config(&self) -> &BaroConfig {
+        &self.cfg
+    }
+
+    /// This run's constant bias (fixed + drawn), Pa.
+    pub fn bias_pa(&self) -> f64 {
+        self.bias_pa
+    }
+
+    /// Advance to step `k` (called every IMU step with the truth at its end).
+    pub fn step(&mut self, k: u64, truth: &SensorTruth) -> Option<BaroMeasurement> {
+        let y = match self.lagged_pa {
+            None => truth.pressure_pa,
+            Some(y) => y + self.lag_gain * (truth.pressure_pa - y),
+        };
+        self.lagged_pa = Some(y);
+        if self.clock.sample_due(k) {
+            let m = self.sample(y, truth);
+            self.line.push(k + self.clock.latency_steps(), m);
+        }
+        self.line.pop_due(k)
+    }
+
+    fn sample(&mut self, lagged_pa: f64, truth: &SensorTruth) -> BaroMeasurement {
+        let c = &self.cfg;
+        let xi: f64 = StandardNormal.sample(&mut self.rng_noise);
+        let mut p = lagged_pa
+            + self.bias_pa
+            + c.temp_coeff_pa_per_c * (truth.board_temp_c - c.reference_temp_c)
+            + c.noise_sd_pa * xi;
+        if c.quantisation_pa > 0.0 {
+            p = (p / c.quantisation_pa).round() * c.quantisation_pa;
+        }
+        let sd = (c.noise_sd_pa.powi(2) + c.quantisation_pa.powi(2) / 12.0).sqrt();
+        BaroMeasurement {
+            t_valid_s: truth.t_s,
+            pressure_pa: p,
+            pressure_alt_m: pressure_altitude_m(p),
+            pressure_sd_pa: sd,
+            pressure_alt_sd_m: sd * altitude_per_pascal_m(p),
+        }
+    }
+}
