@@ -112,9 +112,9 @@ fn hundred_point_file_to_its_precision() {
         worst[0], worst[1]
     );
     // The file is printed to 1e-6 nT. Y, Z and the secular variation agree
-    // within 3e-6 nT; X of the main field differs by up to 7e-4 nT (1e-8 relative), a
-    // difference of floating-point evaluation in the reference code (the same
-    // X synthesis with the ġ, ḣ coefficients agrees to 3e-6 nT).
+    // within 3e-6 nT. X of the main field differs by up to 7e-4 nT (1e-8
+    // relative; cause not identified — the same X synthesis with the ġ, ḣ
+    // coefficients agrees to 3e-6 nT), far below the 0.1 nT of the report.
     assert!(worst[0] < 2e-3, "worst |ΔX| = {} nT", worst[0]);
     assert!(worst[1] < 1e-5, "worst |ΔY|, |ΔZ|, |ΔSV| = {} nT", worst[1]);
 }
