@@ -164,12 +164,12 @@ fn outages_give_none_and_leave_other_epochs_unchanged() {
         let a = g.step(k, &tr);
         let b = h.step(k, &tr).map(|m| (m.lat, m.lon, m.alt_m, m.v_n));
         // Epochs are sampled every 20 steps; availability is that of the last one.
-        if k % 20 == 0 {
+        if k.is_multiple_of(20) {
             let t = tr.t_s;
             let out = (10.0..20.0).contains(&t) || (30.0..30.5).contains(&t);
             assert_eq!(g.available(), !out, "t = {t}");
         }
-        if k >= lat_steps && (k - lat_steps) % 20 == 0 {
+        if k >= lat_steps && (k - lat_steps).is_multiple_of(20) {
             let tv = (k - lat_steps) as f64 * dt;
             if (10.0..20.0).contains(&tv) || (30.0..30.5).contains(&tv) {
                 assert!(a.is_none(), "fix inside an outage at t_valid = {tv}");

@@ -7,6 +7,7 @@
 //!   I/D to 0.01°, secular variation to 0.1 nT/yr;
 //! - `WMM2025_test_values_highprec.txt`: the 100-point test file
 //!   (WMM2025_TestValues.txt of NCEI's WMM2025COF archive) to 1e-6 nT.
+//!
 //! Heights are above the WGS-84 ellipsoid, km.
 
 use insloop_core::attitude::{c_nb_from_euler, Euler, M3, V3};
