@@ -5,8 +5,8 @@
 //! - `WMM2025_report_test_values.txt`: the test-value table of the WMM2025
 //!   technical report (Chulliat et al., 2025), 12 points, X/Y/Z/H/F to 0.1 nT,
 //!   I/D to 0.01°, secular variation to 0.1 nT/yr;
-//! - `WMM2025_test_values_highprec.txt`: the 100-point test file
-//!   (WMM2025_TestValues.txt of NCEI's WMM2025COF archive) to 1e-6 nT.
+//! - `WMM2025_test_values_highprec.txt`: NCEI's 100-point test values,
+//!   fields to 1e-6 nT (provenance: `data/wmm/README.md`).
 //!
 //! Heights are above the WGS-84 ellipsoid, km.
 

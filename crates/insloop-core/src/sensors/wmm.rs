@@ -3,8 +3,9 @@
 //!
 //! Coefficients: `data/wmm/WMM.COF`, the WMM2025 coefficient file (epoch
 //! 2025.0, released 2024-11-13) as shipped in NOAA's `wmm-calculator` 1.4.4
-//! package (byte-identical to the one in NCEI's WMM2025COF archive); a work of
-//! the U.S. Government, in the public domain.
+//! package (byte-identical to `wmm/coefs/WMM.COF` of NOAA's
+//! CIRES-Geomagnetism/wmm repository); a U.S. Government work, in the public
+//! domain. Provenance of every file: `data/wmm/README.md`.
 //!
 //! Equations (Chulliat et al., *The US/UK World Magnetic Model for 2025–2030:
 //! Technical Report*, NOAA NCEI / BGS, 2025, §1.2, eqs. 7–17):
