@@ -89,7 +89,7 @@ fn ideal_fix_is_the_truth_and_carries_its_sigmas() {
 fn gauss_markov_variance_and_autocorrelation_match_theory() {
     // Across independent runs (run index = sample), at a fixed epoch and a fixed
     // lag: Var x = σ², corr(x_i, x_{i+L}) = exp(−L·T/τ) (first-order
-    // Gauss–Markov, Maybeck vol. 1 eq. 4-116). Standard errors for n samples:
+    // Gauss–Markov; Brown & Hwang 4th ed. ch. 2). Standard errors for n samples:
     // SE(σ̂²) = σ²√(2/n); SE(ρ̂) = (1 − ρ²)/√n (Fisher); bounds 4 SE.
     let dt = 0.1;
     let cfg = GnssConfig {

@@ -1,8 +1,9 @@
 //! GNSS receiver: antenna position (lat, lon, height) and ENU velocity.
 //!
 //! Error model per ENU axis j (Groves, *Principles of GNSS, Inertial, and
-//! Multisensor Integrated Navigation Systems*, 2nd ed., §9.4 and App. J.5 on
-//! Gauss–Markov processes):
+//! Multisensor Integrated Navigation Systems*, 2nd ed., ch. 9 on GNSS error
+//! sources; Brown & Hwang, *Introduction to Random Signals and Applied Kalman
+//! Filtering*, 4th ed., ch. 2 on Gauss–Markov processes):
 //! - position: δp_j = x_j + w_j, where x_j is a first-order Gauss–Markov process
 //!   (σ_j, τ_j) — the slowly wandering ephemeris/atmosphere error that makes a
 //!   receiver's fixes correlated over minutes — and w_j ~ N(0, σ_w,j²) is white;
@@ -11,12 +12,13 @@
 //!
 //! The Gauss–Markov state is propagated over the true interval between epochs
 //! Δt by its exact discretisation x⁺ = φ x + σ √(1 − φ²) ξ, φ = exp(−Δt/τ),
-//! ξ ~ N(0, 1) (Maybeck, *Stochastic Models, Estimation and Control*, vol. 1,
-//! eq. 4-116), started from its stationary law x₀ ~ N(0, σ²): its variance is σ²
+//! ξ ~ N(0, 1) (Brown & Hwang ch. 3, discrete model of a continuous process),
+//! started from its stationary law x₀ ~ N(0, σ²): its variance is σ²
 //! at every epoch and its autocorrelation at lag Δt is exp(−Δt/τ).
 //!
 //! Lever arm r^b (body FRD, antenna relative to the centre of mass; Groves
-//! eqs. 14.122 and 14.123 in ENU form):
+//! ch. 14, GNSS lever-arm correction, in ENU form; v is Earth-relative, hence
+//! ω_eb = ω_ib − ω_ie):
 //!   p_ant = p + C_nb r^b (as an ENU displacement),
 //!   v_ant = v + C_nb (ω_ib^b × r^b) − ω_ie^n × (C_nb r^b).
 //!

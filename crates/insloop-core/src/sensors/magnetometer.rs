@@ -3,7 +3,7 @@
 //!
 //! Model (the usual calibration model, e.g. Vasconcelos et al., "Geometric
 //! approach to strapdown magnetometer calibration in sensor frame", IEEE TAES
-//! 47(2), 2011, eq. 1, with scale factors folded into the soft-iron matrix):
+//! 47(2), 2011, with scale factors folded into the soft-iron matrix):
 //!   b^b = C_nbᵀ B^n                      (true field in body FRD, nT)
 //!   m   = C_sb (W b^b + h) + n           (reading in sensor axes, nT)
 //! W soft iron (3×3, identity when absent), h hard iron (body FRD, nT), C_sb the

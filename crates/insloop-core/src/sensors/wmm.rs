@@ -25,7 +25,7 @@
 //!
 //! P̆ₙᵐ and dP̆ₙᵐ/dφ′ come from the standard recurrences in μ = sin φ′,
 //! s = cos φ′ (e.g. Langel, *Main field*, in Jacobs (ed.) *Geomagnetism* vol. 1,
-//! 1987, eqs. 18–20): P̆ₙⁿ = s √((2n − 1)/2n) P̆ₙ₋₁ⁿ⁻¹ (n ≥ 2, P̆₁¹ = s) and
+//! 1987, §4): P̆ₙⁿ = s √((2n − 1)/2n) P̆ₙ₋₁ⁿ⁻¹ (n ≥ 2, P̆₁¹ = s) and
 //! P̆ₙᵐ = [(2n − 1) μ P̆ₙ₋₁ᵐ − √((n − 1)² − m²) P̆ₙ₋₂ᵐ]/√(n² − m²), differentiated
 //! term by term for dP̆/dφ′. Y′ uses P̆ₙᵐ/s (m ≥ 1), carried by the same
 //! recurrences from P̆₁¹/s = 1, so the poles need no special case.
