@@ -28,8 +28,8 @@ impl EpochClock {
     pub fn new(rate_hz: f64, latency_s: f64, dt_s: f64, key: &str) -> Result<Self> {
         if !(dt_s.is_finite() && dt_s > 0.0) {
             return Err(Error::config(
-                format!("{key}: IMU step"),
-                format!("must be > 0 s, got {dt_s}"),
+                key,
+                format!("the IMU step must be > 0 s, got {dt_s}"),
             ));
         }
         if !(rate_hz.is_finite() && rate_hz > 0.0) {
@@ -142,6 +142,14 @@ mod tests {
         assert_eq!(ks.len(), 10);
         assert_eq!(&ks[..4], &[0, 34, 67, 100]);
         assert_eq!(ks[9], 300);
+    }
+
+    #[test]
+    fn late_start_samples_once_then_keeps_the_grid() {
+        // A caller whose first step is k = 1 gets epoch 0 at k = 1, then 20, 40.
+        let mut c = EpochClock::new(5.0, 0.0, 0.01, "gnss").unwrap();
+        let ks: Vec<u64> = (1..=40).filter(|&k| c.sample_due(k)).collect();
+        assert_eq!(ks, vec![1, 20, 40]);
     }
 
     #[test]
