@@ -5,10 +5,27 @@
 //!
 //! - [`pitot`]: air-data airspeed, every step;
 //! - [`reference`]: the true height and climb rate (a perfect barometric
-//!   height), which the `fixed` vertical channel follows.
+//!   height), which the `fixed` vertical channel follows;
+//! - [`gnss`]: GNSS receiver position and velocity (Gauss–Markov + white
+//!   errors, latency, lever arm, outages, dropouts);
+//! - [`baro`]: barometric pressure and standard-atmosphere pressure altitude;
+//! - [`magnetometer`]: the Earth's field from WMM2025 ([`wmm`]) with hard and
+//!   soft iron, misalignment and noise.
+//!
+//! The sensors with their own rate share one shape: a serde config with
+//! named presets, and a struct built by `new(cfg, dt_s, seed, run)` whose
+//! `step(k, &truth)` is called every IMU step and returns `Some(measurement)`
+//! only on the step a measurement is delivered. The sampling and delivery
+//! grid is [`timing::EpochClock`]; each measurement carries its time of
+//! validity `t_valid_s` (earlier than the delivery time by the latency).
 
+pub mod baro;
+pub mod gnss;
+pub mod magnetometer;
 pub mod pitot;
 pub mod reference;
+pub mod timing;
+pub mod wmm;
 
 pub use pitot::{AirDataConfig, Pitot};
 pub use reference::HeightReference;
@@ -26,6 +43,10 @@ pub struct SensorTruth {
     pub omega_ib_b: V3,
     /// True airspeed, m/s.
     pub airspeed_m_s: f64,
+    /// True static pressure at the true height, Pa (the scenario's day:
+    /// `baro::isa_offset_day_pressure_pa`). The loop fills it only when a
+    /// barometer is configured (it costs a power per step); NaN otherwise.
+    pub pressure_pa: f64,
     /// True air temperature at the true height, K.
     pub air_temp_k: f64,
     /// True IMU/board temperature, °C (the thermal model's).

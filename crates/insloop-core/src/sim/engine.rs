@@ -198,6 +198,8 @@ impl Sim {
             },
             omega_ib_b: s.omega_ib_b,
             airspeed_m_s: self.flight.true_airspeed_m_s(),
+            // No sensor in the loop reads the pressure yet (see SensorTruth).
+            pressure_pa: f64::NAN,
             air_temp_k: self.flight.last_env.temperature_k,
             board_temp_c,
         }
