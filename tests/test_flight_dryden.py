@@ -146,3 +146,78 @@ def test_same_seed_same_series_and_streams_differ() -> None:
     s = insloop.dryden_series(200_000, DT, V, ALT, seed=11)
     r = np.corrcoef(s["u_m_s"], s["w_m_s"])[0, 1]
     assert abs(r) < 0.1
+
+
+# ------------------------------------------------ medium/high altitude (3000 ft)
+# MIL-F-8785C §3.7.2.1 and Fig. 7 (the exceedance table as JSBSim FGWinds.cpp
+# POE_Table tabulates it; MATLAB "Dryden Wind Turbulence Model" reproduces the
+# figure): above 2000 ft σ_u = σ_v = σ_w from the 10⁻³ (moderate) curve, which
+# is 9.6 ft/s at 1750 ft and 10.6 ft/s at 3750 ft, linear between; scale length
+# 1750 ft on all axes in the MIL-F-8785C form of the spectra used above.
+ALT_HIGH = 3000.0 * FT
+SIGMA_HIGH = (9.6 + (3000.0 - 1750.0) / 2000.0 * (10.6 - 9.6)) * FT
+HIGH = {
+    "sigma_w_m_s": SIGMA_HIGH,
+    "sigma_u_m_s": SIGMA_HIGH,
+    "l_w_m": 1750.0 * FT,
+    "l_u_m": 1750.0 * FT,
+}
+DT_HIGH = 0.02
+N_HIGH = 2**20  # 5.8 h at 50 Hz: 39 correlation times L/V = 21 s per hour
+NPERSEG_HIGH = 2**13
+
+
+@pytest.fixture(scope="module")
+def series_high() -> dict:
+    return insloop.dryden_series(N_HIGH, DT_HIGH, V, ALT_HIGH, severity="moderate", seed=21)
+
+
+def test_high_altitude_parameters_follow_the_exceedance_curves() -> None:
+    got = insloop.dryden_params(ALT_HIGH, "moderate")
+    for k, v in HIGH.items():
+        assert got[k] == pytest.approx(v, rel=1e-12), k
+    assert got["sigma_v_m_s"] == got["sigma_u_m_s"] and got["l_v_m"] == got["l_u_m"]
+    # Light = 10⁻² curve (6.9 → 7.4 ft/s), severe = 10⁻⁵ curve (17.6 → 23.0 ft/s).
+    light = insloop.dryden_params(ALT_HIGH, "light")["sigma_w_m_s"]
+    severe = insloop.dryden_params(ALT_HIGH, "severe")["sigma_w_m_s"]
+    assert light == pytest.approx((6.9 + 0.625 * 0.5) * FT, rel=1e-12)
+    assert severe == pytest.approx((17.6 + 0.625 * 5.4) * FT, rel=1e-12)
+
+
+def test_transition_1000_to_2000_ft_is_linear_in_height() -> None:
+    # MATLAB Dryden block: σ and L linear in h between the low-altitude values
+    # at 1000 ft (σ_u = σ_w = 0.1·W20, L = 1000 ft) and the high ones at 2000 ft.
+    lo = mil_params(1000.0 * FT, 30 * KT)
+    hi_sigma = (9.6 + 250.0 / 2000.0 * 1.0) * FT
+    for frac in (0.25, 0.5, 0.75):
+        got = insloop.dryden_params((1000.0 + 1000.0 * frac) * FT, "moderate")
+        assert got["sigma_w_m_s"] == pytest.approx(
+            lo["sigma_w_m_s"] + frac * (hi_sigma - lo["sigma_w_m_s"]), rel=1e-12
+        )
+        assert got["l_u_m"] == pytest.approx((1000.0 + frac * 750.0) * FT, rel=1e-12)
+
+
+@pytest.mark.parametrize(
+    "kind,key,lo,hi",
+    [("u", "u_m_s", 0.01, 0.1), ("v", "v_m_s", 0.02, 0.2), ("w", "w_m_s", 0.02, 0.2)],
+)
+def test_high_altitude_welch_psd_matches_analytic(series_high, kind, key, lo, hi) -> None:
+    # 2N/NPERSEG − 1 = 255 half-overlapping segments; bins ≥ 1 per band, relative
+    # scatter of a band ≤ 1/√(255·0.9) ≈ 7 %: 20 % is ≥ 3 standard errors (as above).
+    f, g = welch(series_high[key], fs=1 / DT_HIGH, nperseg=NPERSEG_HIGH)
+    edges = np.geomspace(lo, hi, 11)
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        m = (f >= a) & (f < b)
+        assert m.sum() >= 1
+        ratio = g[m].mean() / g_hz(kind, f[m], HIGH).mean()
+        assert 0.8 < ratio < 1.2, f"{kind}: band [{a:.3f}, {b:.3f}) Hz ratio {ratio:.3f}"
+
+
+@pytest.mark.parametrize("key", ["u_m_s", "w_m_s"])
+def test_high_altitude_variance_is_the_table_sigma(series_high, key) -> None:
+    kind = key[0]
+    f = np.linspace(0, 25.0, 2_000_001)
+    gk = g_hz(kind, f, HIGH)
+    se = np.sqrt(np.trapezoid(gk**2, f) / (N_HIGH * DT_HIGH))
+    x = series_high[key]
+    assert abs(x.var() - SIGMA_HIGH**2) < 4 * se, f"{x.var():.4g} vs {SIGMA_HIGH**2:.4g} ± {se:.2g}"

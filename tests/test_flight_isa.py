@@ -68,3 +68,27 @@ def test_isa_bad_input() -> None:
         insloop.isa(np.array([0.0, np.nan]))
     with pytest.raises(insloop.ConfigError, match="atmosphere.temperature_offset_k"):
         insloop.isa(0.0, temperature_offset_k=200.0)
+
+
+# Above the tropopause — USSA 1976 Table I, geometric z (m): (T K, P Pa, ρ kg/m³).
+USSA_1976_HIGH = {
+    12000.0: (216.650, 1.9399e4, 3.1194e-1),
+    15000.0: (216.650, 1.2112e4, 1.9476e-1),
+    20000.0: (216.650, 5.5293e3, 8.8910e-2),
+    25000.0: (221.552, 2.5492e3, 4.0084e-2),
+    32000.0: (228.490, 8.8906e2, 1.3555e-2),
+}
+
+
+@pytest.mark.parametrize("alt_m", sorted(USSA_1976_HIGH))
+def test_isa_above_11_km_follows_the_stratospheric_layers(alt_m: float) -> None:
+    t, p, rho = USSA_1976_HIGH[alt_m]
+    got = insloop.isa(alt_m)
+    assert got["temperature_k"] == pytest.approx(t, abs=5e-4)
+    assert agree_5_digits(got["pressure_pa"], p), got["pressure_pa"]
+    assert agree_5_digits(got["density_kg_m3"], rho), got["density_kg_m3"]
+
+
+def test_isa_rejects_heights_outside_the_model() -> None:
+    with pytest.raises(insloop.ConfigError, match=r"alt_m\[1\].*Standard Atmosphere"):
+        insloop.isa(np.array([1000.0, 50_000.0]))

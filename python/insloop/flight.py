@@ -26,7 +26,7 @@ __all__ = [
 
 
 def isa(alt_m: Any, temperature_offset_k: float = 0.0) -> dict[str, Any]:
-    """U.S. Standard Atmosphere 1976 (0–11 km) at geometric altitude(s) ``alt_m``.
+    """U.S. Standard Atmosphere 1976 (−5 … 47 km geopotential) at geometric altitude(s) ``alt_m``.
 
     Returns ``temperature_k``, ``pressure_pa``, ``density_kg_m3`` and
     ``speed_of_sound_m_s``: arrays for array input, floats for a scalar. The
@@ -47,7 +47,11 @@ def dryden_params(
     w20_m_s: float | None = None,
     wingspan_m: float = 2.8956,
 ) -> dict[str, float]:
-    """MIL-F-8785C low-altitude Dryden intensities (``sigma_*``) and scales (``l_*_m``)."""
+    """MIL-F-8785C Dryden intensities (``sigma_*``) and scales (``l_*_m``) at ``alt_m`` above ground.
+
+    Low-altitude model below 1000 ft, medium/high-altitude (exceedance curves,
+    L = 1750 ft) above 2000 ft, linear in height between.
+    """
     return _core.dryden_params(float(alt_m), severity, w20_m_s, float(wingspan_m))
 
 

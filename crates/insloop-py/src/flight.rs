@@ -22,7 +22,7 @@ fn severity(s: &str) -> PyResult<Severity> {
     })
 }
 
-/// ISA 1976 (troposphere) at geometric altitudes `alt_m` with an offset.
+/// U.S. Standard Atmosphere 1976 (−5 … 47 km geopotential) at geometric altitudes `alt_m` with an offset.
 #[pyfunction]
 #[pyo3(signature = (alt_m, temperature_offset_k = 0.0))]
 fn isa<'py>(
@@ -40,6 +40,10 @@ fn isa<'py>(
         .map_err(|_| bad_arg("alt_m must be contiguous"))?;
     if h.iter().any(|v| !v.is_finite()) {
         return Err(bad_arg("alt_m must be finite"));
+    }
+    for (i, &z) in h.iter().enumerate() {
+        insloop_core::environment::atmosphere::check_altitude(z, &format!("alt_m[{i}]"))
+            .map_err(to_py)?;
     }
     let s: Vec<_> = h.iter().map(|&z| model.sample(z)).collect();
     let d = PyDict::new(py);
@@ -90,7 +94,8 @@ fn params_dict<'py>(
     Ok(d)
 }
 
-/// MIL-F-8785C low-altitude Dryden parameters at `alt_m` above ground.
+/// MIL-F-8785C Dryden parameters at `alt_m` above ground (low altitude below
+/// 1000 ft, medium/high altitude above 2000 ft, linear between).
 #[pyfunction]
 #[pyo3(signature = (alt_m, severity = "moderate", w20_m_s = None, wingspan_m = 2.8956))]
 fn dryden_params<'py>(
@@ -106,11 +111,7 @@ fn dryden_params<'py>(
         angular: true,
     };
     cfg.validate("turbulence").map_err(to_py)?;
-    params_dict(
-        py,
-        &DrydenParams::low_altitude(alt_m, cfg.w20()),
-        wingspan_m,
-    )
+    params_dict(py, &DrydenParams::at_height(alt_m, cfg.w20()), wingspan_m)
 }
 
 /// A Dryden gust series at constant height and airspeed (body axes).

@@ -115,9 +115,7 @@ impl MissionConfig {
                     return Err(Error::config(format!("{k}.lat_deg"), "must be within ±89°"));
                 }
             }
-            if !w.alt_m.is_finite() {
-                return Err(Error::config(format!("{k}.alt_m"), "must be finite"));
-            }
+            crate::environment::atmosphere::check_altitude(w.alt_m, &format!("{k}.alt_m"))?;
             if !(w.airspeed_m_s > 0.0 && w.airspeed_m_s < 200.0) {
                 return Err(Error::config(
                     format!("{k}.airspeed_m_s"),

@@ -1,13 +1,27 @@
-//! U.S. Standard Atmosphere 1976, troposphere (0–11 km geopotential), with a
-//! temperature offset.
+//! U.S. Standard Atmosphere 1976, the four lowest layers (−5 km … 47 km
+//! geopotential: troposphere, the isothermal tropopause layer, two stratospheric
+//! gradient layers), with a temperature offset.
 //!
 //! References
 //! - U.S. Standard Atmosphere, 1976 (NOAA/NASA/USAF, NOAA-S/T 76-1562): sea-level
-//!   T0 = 288.15 K, P0 = 101 325 Pa, lapse rate L = −6.5 K/km up to
-//!   H = 11 km geopotential, g0 = 9.806 65 m/s², R* = 8.314 32 J/(mol·K),
+//!   T0 = 288.15 K, P0 = 101 325 Pa, g0 = 9.806 65 m/s², R* = 8.314 32 J/(mol·K),
 //!   M0 = 28.9644 kg/kmol, effective Earth radius r0 = 6 356 766 m for the
 //!   geometric → geopotential conversion H = r0 z/(r0 + z) (eq. 18).
-//! - Pressure in the gradient layer, eq. 33a: P = P0 [T0/(T0 + L H)]^{g0 M0/(R* L)}.
+//! - Table 4 (layer bases H_b and molecular-scale lapse rates L_b, K/km):
+//!   0 km −6.5, 11 km 0, 20 km +1.0, 32 km +2.8, top of the modelled range 47 km.
+//!   Temperature T = T_b + L_b (H − H_b) (eq. 23).
+//! - Pressure, eq. 33a (L_b ≠ 0): P = P_b [T_b/(T_b + L_b (H − H_b))]^{g0 M0/(R* L_b)};
+//!   eq. 33b (L_b = 0): P = P_b exp[−g0 M0 (H − H_b)/(R* T_b)]. The base pressures
+//!   P_b follow from the layer below (continuity), as the standard defines them
+//!   (22 632.06, 5 474.889, 868.0187 Pa).
+//!
+//! Below 80 km the molecular-scale temperature equals the kinetic temperature
+//! (M = M0), so these are the tabulated T, P, ρ.
+//!
+//! Range: geopotential −5 km (the lower edge of the 1976 tables) to 47 km. A
+//! configuration asking for a height outside it is rejected by
+//! [`check_altitude`]; the per-step [`Isa::sample`] (which must not fail inside
+//! a run) clamps to the range.
 //!
 //! Temperature offset ΔT ("ISA + ΔT"): the pressure stays the standard function of
 //! height and the temperature is shifted, so density ρ = P/(R (T_std + ΔT)) —
@@ -28,10 +42,106 @@ pub const G0: f64 = 9.806_65;
 pub const R_AIR: f64 = 8_314.32 / 28.9644;
 /// Effective Earth radius of the geopotential conversion, m.
 pub const R0_M: f64 = 6_356_766.0;
-/// Top of the modelled layer (the tropopause), geopotential m.
+/// The tropopause (base of the isothermal layer), geopotential m.
 pub const H_TROPOPAUSE_M: f64 = 11_000.0;
+/// Lowest modelled height (lower edge of the 1976 tables), geopotential m.
+pub const H_MIN_M: f64 = -5_000.0;
+/// Top of the modelled layers, geopotential m.
+pub const H_MAX_M: f64 = 47_000.0;
 /// Ratio of specific heats of air.
 pub const GAMMA_AIR: f64 = 1.4;
+
+/// Layer bases H_b (geopotential m) and lapse rates L_b (K/m), USSA 1976 table 4.
+const LAYERS: [(f64, f64); 4] = [
+    (0.0, -0.0065),
+    (11_000.0, 0.0),
+    (20_000.0, 0.0010),
+    (32_000.0, 0.0028),
+];
+
+/// One layer with its base temperature and pressure.
+#[derive(Clone, Copy, Debug)]
+struct Layer {
+    h_b: f64,
+    lapse: f64,
+    t_b: f64,
+    p_b: f64,
+}
+
+impl Layer {
+    #[inline]
+    fn temperature(&self, h: f64) -> f64 {
+        self.t_b + self.lapse * (h - self.h_b)
+    }
+    /// Eq. 33a / 33b.
+    #[inline]
+    fn pressure(&self, h: f64) -> f64 {
+        if self.lapse == 0.0 {
+            self.p_b * (-G0 * (h - self.h_b) / (R_AIR * self.t_b)).exp()
+        } else {
+            self.p_b * (self.t_b / self.temperature(h)).powf(G0 / (R_AIR * self.lapse))
+        }
+    }
+}
+
+/// The layer table with base values by continuity from sea level.
+fn layers() -> [Layer; 4] {
+    let mut out = [Layer {
+        h_b: 0.0,
+        lapse: LAYERS[0].1,
+        t_b: T0_K,
+        p_b: P0_PA,
+    }; 4];
+    for i in 1..4 {
+        let below = out[i - 1];
+        let (h_b, lapse) = LAYERS[i];
+        out[i] = Layer {
+            h_b,
+            lapse,
+            t_b: below.temperature(h_b),
+            p_b: below.pressure(h_b),
+        };
+    }
+    out
+}
+
+static LAYER_TABLE: std::sync::LazyLock<[Layer; 4]> = std::sync::LazyLock::new(layers);
+
+/// Geopotential height, m, of geometric altitude `alt_m` (USSA 1976 eq. 18).
+#[inline]
+pub fn geopotential_m(alt_m: f64) -> f64 {
+    R0_M * alt_m / (R0_M + alt_m)
+}
+
+/// Geometric altitude, m, of geopotential height `h_m` (inverse of eq. 18).
+#[inline]
+pub fn geometric_m(h_m: f64) -> f64 {
+    R0_M * h_m / (R0_M - h_m)
+}
+
+/// Reject a geometric altitude outside the modelled layers, naming the
+/// configuration `key` that asked for it.
+pub fn check_altitude(alt_m: f64, key: &str) -> Result<()> {
+    let lo = geometric_m(H_MIN_M);
+    let hi = geometric_m(H_MAX_M);
+    if !(alt_m.is_finite() && (lo..=hi).contains(&alt_m)) {
+        return Err(Error::config(
+            key,
+            format!(
+                "{alt_m} m is outside the U.S. Standard Atmosphere 1976 layers modelled \
+                 ({lo:.0} … {hi:.0} m geometric)"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+#[inline]
+fn layer_at(h: f64) -> &'static Layer {
+    let t = &*LAYER_TABLE;
+    let i = t.iter().rposition(|l| h >= l.h_b).unwrap_or(0);
+    &t[i]
+}
 
 /// Atmosphere configuration (scenario key `atmosphere`).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -85,15 +195,14 @@ impl Isa {
     }
 
     /// Air at geometric altitude `alt_m` (taken as height above mean sea level).
-    /// Heights above the tropopause are clamped to it (the model covers 0–11 km;
-    /// below sea level the gradient law is extrapolated, as the 1976 tables do
-    /// down to −5 km).
+    /// Heights outside the modelled layers are clamped to them (configurations
+    /// are checked by [`check_altitude`] before a run).
     #[inline]
     pub fn sample(&self, alt_m: f64) -> AirSample {
-        let t_std = Self::standard_temperature_k(alt_m);
-        let exponent = -G0 / (R_AIR * LAPSE_K_M);
-        let p = P0_PA * (t_std / T0_K).powf(exponent);
-        let t = t_std + self.temperature_offset_k;
+        let h = geopotential_m(alt_m).clamp(H_MIN_M, H_MAX_M);
+        let layer = layer_at(h);
+        let p = layer.pressure(h);
+        let t = layer.temperature(h) + self.temperature_offset_k;
         AirSample {
             temperature_k: t,
             pressure_pa: p,
@@ -103,11 +212,11 @@ impl Isa {
     }
 
     /// Standard-day temperature, K, at geometric altitude `alt_m` (the same
-    /// layer and clamping as [`Isa::sample`], no offset).
+    /// layers and clamping as [`Isa::sample`], no offset).
     #[inline]
     pub fn standard_temperature_k(alt_m: f64) -> f64 {
-        let h = (R0_M * alt_m / (R0_M + alt_m)).min(H_TROPOPAUSE_M);
-        T0_K + LAPSE_K_M * h
+        let h = geopotential_m(alt_m).clamp(H_MIN_M, H_MAX_M);
+        layer_at(h).temperature(h)
     }
 
     /// Temperature only, K (ISA + ΔT): what a body exchanging heat with the
@@ -148,5 +257,29 @@ mod tests {
         assert_eq!(a.pressure_pa, b.pressure_pa);
         assert!((b.temperature_k - a.temperature_k - 15.0).abs() < 1e-12);
         assert!(b.density_kg_m3 < a.density_kg_m3);
+    }
+
+    #[test]
+    fn layer_bases_are_the_standard_values() {
+        // USSA 1976 table 4 / table I: base temperatures and pressures of the
+        // layers at 11, 20, 32 km geopotential.
+        let t = layers();
+        let want = [(216.65, 22_632.06), (216.65, 5_474.889), (228.65, 868.0187)];
+        for (l, (tb, pb)) in t[1..].iter().zip(want) {
+            assert!((l.t_b - tb).abs() < 1e-9, "{l:?}");
+            assert!(((l.p_b - pb) / pb).abs() < 2e-6, "{l:?}");
+        }
+    }
+
+    #[test]
+    fn out_of_range_heights_are_rejected_with_the_key() {
+        assert!(check_altitude(47_000.0, "k").is_ok());
+        assert!(check_altitude(-4_900.0, "k").is_ok());
+        for bad in [48_000.0, -5_100.0, f64::NAN] {
+            let e = check_altitude(bad, "waypoints[2].alt_m")
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("waypoints[2].alt_m"), "{e}");
+        }
     }
 }

@@ -1,4 +1,4 @@
-//! Dryden turbulence, MIL-F-8785C low-altitude model, translational and angular
+//! Dryden turbulence, MIL-F-8785C low- and medium/high-altitude models, translational and angular
 //! components, discretised exactly.
 //!
 //! References
@@ -19,11 +19,28 @@
 //!   discrete noise covariance Q_d. First-order channels reduce to the exact AR(1)
 //!   x_{k+1} = e^{−Δt/T} x_k + σ √(1 − e^{−2Δt/T}) ξ_k.
 //!
+//! - MIL-F-8785C §3.7.2.1 medium/high altitude (h > 2000 ft): σ_u = σ_v = σ_w
+//!   from the probability-of-exceedance curves of Fig. 7 (reproduced in
+//!   MIL-HDBK-1797 Fig. 266 and the MATLAB Aerospace Blockset "Dryden Wind
+//!   Turbulence Model" page); light / moderate / severe = the 10⁻², 10⁻³, 10⁻⁵
+//!   curves. Values (ft/s at 500, 1750, 3750, 7500, 15 000, 25 000, 35 000,
+//!   45 000, 55 000, 65 000, 75 000, 80 000 ft) as tabulated in JSBSim
+//!   `FGWinds.cpp` (`POE_Table`), linear in altitude between the points.
+//!   Scale lengths: MIL-F-8785C writes L_u = L_v = L_w = 1750 ft for the spectra
+//!   above (Φ_v with L_v); MIL-HDBK-1797 writes the same spectra with L_v = L_w =
+//!   875 ft in its 2L_v form ("L_u = 2L_v = 2L_w = 1750 ft") — the same process.
+//! - 1000 ft < h < 2000 ft: σ and L linear in h between the low-altitude values at
+//!   1000 ft and the high-altitude ones at 2000 ft (MATLAB Dryden block, JSBSim).
+//! - Other W20 than the three levels of Fig. 11 (the `w20_m_s` override): the
+//!   high-altitude σ is interpolated linearly in W20 between the curves (0 kt → 0,
+//!   15 kt → light, 30 kt → moderate, 45 kt → severe) and scaled ∝ W20 above 45 kt
+//!   — insloop's choice, the standard ties the curves to the levels only.
+//!
 //! Each channel is generated with unit variance and scaled by its σ at output, so a
-//! retune to a new height/airspeed (every `RETUNE_STEPS` steps, when L or V moved
-//! by more than 1 %) changes the statistics without a jump of the state.
-//! Above 1000 ft the 1000-ft parameters are held (the medium/high-altitude model of
-//! MIL-F-8785C is not implemented); below 10 ft the 10-ft ones.
+//! retune to a new height/airspeed (every `RETUNE_STEPS` steps, when L, σ or V
+//! moved by more than 1 %) changes the statistics without a jump of the state.
+//! Heights are above ground (the low-altitude model's h); below 10 ft the 10-ft
+//! parameters are held, above 80 000 ft the 80 000-ft ones.
 
 use crate::attitude::V3;
 use crate::error::{Error, Result};
@@ -130,6 +147,46 @@ impl DrydenParams {
         }
     }
 
+    /// The MIL-F-8785C model at height `agl_m` above ground: low altitude below
+    /// 1000 ft, medium/high altitude above 2000 ft, linear in height between.
+    pub fn at_height(agl_m: f64, w20_m_s: f64) -> Self {
+        let h_ft = agl_m / FT;
+        if h_ft <= 1000.0 {
+            return Self::low_altitude(agl_m, w20_m_s);
+        }
+        let high = Self::high_altitude(agl_m.max(2000.0 * FT), w20_m_s);
+        if h_ft >= 2000.0 {
+            return high;
+        }
+        let low = Self::low_altitude(1000.0 * FT, w20_m_s);
+        let f = (h_ft - 1000.0) / 1000.0;
+        let lerp = |a: f64, b: f64| a + f * (b - a);
+        Self {
+            sigma_u_m_s: lerp(low.sigma_u_m_s, high.sigma_u_m_s),
+            sigma_v_m_s: lerp(low.sigma_v_m_s, high.sigma_v_m_s),
+            sigma_w_m_s: lerp(low.sigma_w_m_s, high.sigma_w_m_s),
+            l_u_m: lerp(low.l_u_m, high.l_u_m),
+            l_v_m: lerp(low.l_v_m, high.l_v_m),
+            l_w_m: lerp(low.l_w_m, high.l_w_m),
+        }
+    }
+
+    /// MIL-F-8785C medium/high-altitude model (meant for h ≥ 2000 ft): σ from the
+    /// exceedance curve of the W20 level, L = 1750 ft on all axes (spectra in the
+    /// MIL-F-8785C form, see the module notes).
+    pub fn high_altitude(alt_m: f64, w20_m_s: f64) -> Self {
+        let sigma = high_altitude_sigma_m_s(alt_m / FT, w20_m_s);
+        let l = HIGH_ALT_SCALE_FT * FT;
+        Self {
+            sigma_u_m_s: sigma,
+            sigma_v_m_s: sigma,
+            sigma_w_m_s: sigma,
+            l_u_m: l,
+            l_v_m: l,
+            l_w_m: l,
+        }
+    }
+
     /// Standard deviation of p_g, rad/s: ∫₀^∞ Φ_p dΩ = Φ_p(0)·π²/(8b).
     pub fn sigma_p_rad_s(&self, wingspan_m: f64) -> f64 {
         let b = wingspan_m;
@@ -138,6 +195,53 @@ impl DrydenParams {
             * (std::f64::consts::PI * self.l_w_m / (4.0 * b)).powf(1.0 / 3.0);
         (phi0 * std::f64::consts::PI.powi(2) / (8.0 * b)).sqrt()
     }
+}
+
+/// Scale length of the medium/high-altitude model, ft (MIL-F-8785C §3.7.2.1).
+pub const HIGH_ALT_SCALE_FT: f64 = 1750.0;
+
+/// Altitudes of the exceedance table, ft (MIL-F-8785C Fig. 7).
+const POE_ALT_FT: [f64; 12] = [
+    500.0, 1750.0, 3750.0, 7500.0, 15_000.0, 25_000.0, 35_000.0, 45_000.0, 55_000.0, 65_000.0,
+    75_000.0, 80_000.0,
+];
+/// σ (ft/s) of the 10⁻² (light), 10⁻³ (moderate) and 10⁻⁵ (severe) exceedance
+/// curves at [`POE_ALT_FT`] (MIL-F-8785C Fig. 7 as tabulated by JSBSim).
+const POE_SIGMA_FT_S: [[f64; 12]; 3] = [
+    [6.6, 6.9, 7.4, 6.7, 4.6, 2.7, 0.4, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [8.6, 9.6, 10.6, 10.1, 8.0, 6.6, 5.0, 4.2, 2.7, 0.0, 0.0, 0.0],
+    [
+        15.6, 17.6, 23.0, 23.6, 22.1, 20.0, 16.0, 15.1, 12.1, 7.9, 6.2, 5.1,
+    ],
+];
+
+/// Linear interpolation in a table, held at its ends.
+fn interp(x: f64, xs: &[f64], ys: &[f64]) -> f64 {
+    if x <= xs[0] {
+        return ys[0];
+    }
+    for i in 1..xs.len() {
+        if x <= xs[i] {
+            let f = (x - xs[i - 1]) / (xs[i] - xs[i - 1]);
+            return ys[i - 1] + f * (ys[i] - ys[i - 1]);
+        }
+    }
+    ys[ys.len() - 1]
+}
+
+/// High-altitude σ, m/s, at `h_ft` for wind `w20_m_s` at 20 ft: the curve of the
+/// W20 level, linear in W20 between the levels (see the module notes).
+pub fn high_altitude_sigma_m_s(h_ft: f64, w20_m_s: f64) -> f64 {
+    let curve = |i: usize| interp(h_ft, &POE_ALT_FT, &POE_SIGMA_FT_S[i]) * FT;
+    let w20_kt = w20_m_s / KT;
+    let levels = [0.0, 15.0, 30.0, 45.0];
+    let at = |i: usize| if i == 0 { 0.0 } else { curve(i - 1) };
+    if w20_kt >= 45.0 {
+        return curve(2) * w20_kt / 45.0;
+    }
+    let i = levels.iter().rposition(|&l| w20_kt >= l).unwrap_or(0);
+    let f = (w20_kt - levels[i]) / (levels[i + 1] - levels[i]);
+    at(i) + f * (at(i + 1) - at(i))
 }
 
 /// Output of one step: gust velocity and angular rates, body axes (FRD).
@@ -314,7 +418,7 @@ impl Dryden {
         run: u64,
     ) -> Self {
         let w20 = cfg.w20();
-        let params = DrydenParams::low_altitude(agl_m, w20);
+        let params = DrydenParams::at_height(agl_m, w20);
         let v = airspeed_m_s.max(5.0);
         let mut rng_u = rng::stream(seed, run, "wind.dryden.u");
         let mut rng_v = rng::stream(seed, run, "wind.dryden.v");
@@ -364,10 +468,16 @@ impl Dryden {
     }
 
     fn maybe_retune(&mut self, agl_m: f64, airspeed_m_s: f64) {
-        let np = DrydenParams::low_altitude(agl_m, self.w20_m_s);
+        let np = DrydenParams::at_height(agl_m, self.w20_m_s);
         let v = airspeed_m_s.max(5.0);
         let rel = |a: f64, b: f64| ((a - b) / b).abs();
-        if rel(np.l_w_m, self.params.l_w_m) > 0.01 || rel(v, self.v_tuned) > 0.01 {
+        let sigma_moved = |a: f64, b: f64| (a - b).abs() > 0.01 * b.max(1e-9);
+        if rel(np.l_w_m, self.params.l_w_m) > 0.01
+            || rel(np.l_u_m, self.params.l_u_m) > 0.01
+            || sigma_moved(np.sigma_w_m_s, self.params.sigma_w_m_s)
+            || sigma_moved(np.sigma_u_m_s, self.params.sigma_u_m_s)
+            || rel(v, self.v_tuned) > 0.01
+        {
             let (tu, tv, tw, tp, tq, tr) = Self::time_constants(&np, self.wingspan_m, v);
             self.u.retune(tu, self.dt_s);
             self.p.retune(tp, self.dt_s);
@@ -447,6 +557,47 @@ mod tests {
             let var = (h * p * h.transpose())[(0, 0)];
             assert!((var - 1.0).abs() < 1e-9, "dt {dt}: {var}");
         }
+    }
+
+    #[test]
+    fn exceedance_table_at_its_points_and_between_levels() {
+        // MIL-F-8785C Fig. 7 (JSBSim POE_Table): moderate 10.6 ft/s at 3750 ft,
+        // severe 23.6 ft/s at 7500 ft, light 6.9 ft/s at 1750 ft.
+        let m = DrydenParams::high_altitude(3750.0 * FT, Severity::Moderate.w20_m_s());
+        assert!((m.sigma_w_m_s - 10.6 * FT).abs() < 1e-12);
+        assert!((m.l_u_m - 1750.0 * FT).abs() < 1e-12 && m.l_w_m == m.l_u_m);
+        let s = high_altitude_sigma_m_s(7500.0, Severity::Severe.w20_m_s());
+        assert!((s - 23.6 * FT).abs() < 1e-12);
+        let l = high_altitude_sigma_m_s(1750.0, Severity::Light.w20_m_s());
+        assert!((l - 6.9 * FT).abs() < 1e-12);
+        // Halfway between light and moderate in W20 (22.5 kt): mean of the curves.
+        let mid = high_altitude_sigma_m_s(3750.0, 22.5 * KT);
+        assert!((mid - 0.5 * (7.4 + 10.6) * FT).abs() < 1e-12);
+        assert_eq!(high_altitude_sigma_m_s(3750.0, 0.0), 0.0);
+    }
+
+    #[test]
+    fn transition_is_linear_between_1000_and_2000_ft() {
+        // MATLAB Dryden block / JSBSim: σ and L linear in h between the
+        // low-altitude values at 1000 ft and the high-altitude ones at 2000 ft.
+        let w20 = Severity::Moderate.w20_m_s();
+        let lo = DrydenParams::low_altitude(1000.0 * FT, w20);
+        let hi = DrydenParams::high_altitude(2000.0 * FT, w20);
+        for f in [0.0, 0.25, 0.5, 0.9, 1.0] {
+            let p = DrydenParams::at_height((1000.0 + 1000.0 * f) * FT, w20);
+            let want = |a: f64, b: f64| a + f * (b - a);
+            assert!((p.sigma_u_m_s - want(lo.sigma_u_m_s, hi.sigma_u_m_s)).abs() < 1e-12);
+            assert!((p.sigma_w_m_s - want(lo.sigma_w_m_s, hi.sigma_w_m_s)).abs() < 1e-12);
+            assert!((p.l_u_m - want(lo.l_u_m, hi.l_u_m)).abs() < 1e-9);
+            assert!((p.l_w_m - want(lo.l_w_m, hi.l_w_m)).abs() < 1e-9);
+        }
+        // Below 1000 ft the low-altitude model unchanged.
+        assert_eq!(
+            DrydenParams::at_height(200.0, w20),
+            DrydenParams::low_altitude(200.0, w20)
+        );
+        // Moderate at 2000 ft: 9.6 + (2000 − 1750)/(3750 − 1750)·(10.6 − 9.6) ft/s.
+        assert!((hi.sigma_w_m_s - 9.725 * FT).abs() < 1e-12);
     }
 
     #[test]
