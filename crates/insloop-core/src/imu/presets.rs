@@ -161,7 +161,7 @@ fn navigation() -> ImuConfig {
         gyro: GyroConfig {
             arw_deg_rt_h: a(0.002),              // [DS] ARW (max)
             turn_on_bias_sigma_deg_h: a(0.0035), // [DS] bias
-            bias_instability_deg_h: a(0.001),    // [assumed]
+            bias_instability_deg_h: a(0.001),    // [assumed] hidden by ARW+RRW (arch-imu.md)
             bias_instability_tau_s: a(600.0),    // [assumed]
             rrw_deg_h_rt_h: a(1e-4),             // [assumed]
             scale_factor_sigma_ppm: a(5.0),      // [DS] scale factor
@@ -173,7 +173,7 @@ fn navigation() -> ImuConfig {
             vrw_m_s_rt_h: a(0.002),           // [assumed] none listed
             turn_on_bias_sigma_mg: a(0.025),  // [DS] 25 µg
             bias_instability_ug: a(5.0),      // [assumed]
-            bias_instability_tau_s: a(600.0), // [assumed]
+            bias_instability_tau_s: a(100.0), // [assumed] floor flat 5 … 6900 s (arch-imu.md)
             rrw_ug_rt_h: a(1.0),              // [assumed]
             scale_factor_sigma_ppm: a(100.0), // [DS] scale factor
             misalignment_sigma_mrad: a(0.02), // [assumed]
