@@ -13,6 +13,7 @@ pub mod attitude;
 pub mod control;
 pub mod earth;
 pub mod environment;
+pub mod errmodel;
 pub mod error;
 pub mod flight;
 pub mod imu;

@@ -1,0 +1,127 @@
+//! The linear error model against the nonlinear SINS: the real mechanisation
+//! (`ins::Ins`, increments algorithm, free vertical channel) is started with a
+//! small initial error and run with constant sensor biases over 20 minutes of
+//! S-turns at 50 m/s; its error (SINS − truth, minus the closure error of an
+//! unperturbed run) must match Φ-propagation of δx0 to 1 % while the errors
+//! stay small (first-order theory: the neglected terms are of order |φ| ≈ 1e-3
+//! and δr/R ≈ 1e-5 relative; measured 0.1 %, so 1 % has a 10× margin, and
+//! dropping one Earth-rate Coriolis term from F already gives 4.7 %).
+
+mod common;
+use common::generate;
+use insloop_core::earth::Earth;
+use insloop_core::errmodel::{
+    apply_nav_error, nav_error_state, transition, ErrorModel, ATT, BA, BG, POS, VEL,
+};
+use insloop_core::ins::{Algorithm, Ins, VerticalChannel};
+use insloop_core::trajectory::IdealImuData;
+use nalgebra::{DVector, SVector, Vector3};
+
+const RATE_HZ: f64 = 100.0;
+const DEG_H: f64 = std::f64::consts::PI / 180.0 / 3600.0;
+const UG: f64 = 9.806_65e-6;
+
+/// 20 min of ±30° S-turns with ±2 m/s climbs at 50 m/s, lat 55°.
+fn s_turns_20min() -> String {
+    let mut s = String::from(
+        "[start]\nlat_deg = 55.0\nlon_deg = 37.0\nalt_m = 1000.0\nspeed_m_s = 50.0\nheading_deg = 30.0\n",
+    );
+    for _ in 0..8 {
+        s.push_str("[[segment]]\nkind = \"turn\"\nduration_s = 60.0\ntransition_s = 5.0\nbank_deg = 30.0\nclimb_rate_m_s = 2.0\n");
+        s.push_str("[[segment]]\nkind = \"straight\"\nduration_s = 15.0\nclimb_rate_m_s = 0.0\n");
+        s.push_str("[[segment]]\nkind = \"turn\"\nduration_s = 60.0\ntransition_s = 5.0\nbank_deg = -30.0\nclimb_rate_m_s = -2.0\n");
+        s.push_str("[[segment]]\nkind = \"straight\"\nduration_s = 15.0\nclimb_rate_m_s = 0.0\n");
+    }
+    s
+}
+
+/// SINS errors (δr, δv, φ) every second, from initial error `dx0` and biases.
+fn sins_errors(
+    data: &IdealImuData,
+    dx0: &SVector<f64, 9>,
+    b_g: &Vector3<f64>,
+    b_a: &Vector3<f64>,
+) -> Vec<SVector<f64, 9>> {
+    let earth = Earth::krasovsky();
+    let init = apply_nav_error(&earth, &data.truth[0], dx0);
+    let mut ins = Ins::new(
+        earth,
+        init,
+        Algorithm::Increments,
+        VerticalChannel::Inertial,
+    );
+    let per_s = RATE_HZ as usize;
+    let mut out = vec![nav_error_state(&earth, ins.state(), &data.truth[0])];
+    for k in 1..data.len() {
+        let dth = data.dtheta_b[k] + b_g * data.dt;
+        let dv = data.dv_b[k] + b_a * data.dt;
+        ins.step_increments(&dth, &dv, data.dt);
+        if k % per_s == 0 {
+            out.push(nav_error_state(&earth, ins.state(), &data.truth[k]));
+        }
+    }
+    out
+}
+
+fn block_norm(x: &SVector<f64, 9>, i: usize) -> f64 {
+    x.fixed_rows::<3>(i).norm()
+}
+
+#[test]
+fn phi_propagation_matches_the_nonlinear_sins() {
+    let earth = Earth::krasovsky();
+    let data = generate(&s_turns_20min(), RATE_HZ);
+    let dx0 = SVector::<f64, 9>::from_column_slice(&[
+        30.0, -20.0, 5.0, // m
+        0.05, -0.03, 0.01, // m/s
+        3e-4, -2e-4, 1e-3, // rad
+    ]);
+    let b_g = Vector3::new(0.02, -0.03, 0.05) * DEG_H;
+    let b_a = Vector3::new(50.0, -80.0, 30.0) * UG;
+    let zero9 = SVector::<f64, 9>::zeros();
+    let closure = sins_errors(&data, &zero9, &Vector3::zeros(), &Vector3::zeros());
+    let perturbed = sins_errors(&data, &dx0, &b_g, &b_a);
+
+    let model = ErrorModel::default();
+    let mut x = DVector::<f64>::zeros(model.dim());
+    x.rows_mut(POS, 9).copy_from(&dx0);
+    x.fixed_rows_mut::<3>(BG).copy_from(&b_g);
+    x.fixed_rows_mut::<3>(BA).copy_from(&b_a);
+    let per_s = RATE_HZ as usize;
+    let mut worst = [0.0f64; 3];
+    for s in 0..perturbed.len() - 1 {
+        // F held over each second at the interval's midpoint.
+        let m = s * per_s + per_s / 2;
+        let f = model.system_matrix(&earth, &data.truth[m], &data.f_b[m], &data.omega_ib_b[m]);
+        x = transition(&f, 1.0) * x;
+        let lin = SVector::<f64, 9>::from_fn(|i, _| x[POS + i]);
+        let nl = perturbed[s + 1] - closure[s + 1];
+        if (s + 1) % 60 == 0 {
+            for (j, i) in [POS, VEL, ATT].into_iter().enumerate() {
+                let rel = block_norm(&(lin - nl), i) / block_norm(&nl, i);
+                worst[j] = worst[j].max(rel);
+            }
+        }
+    }
+    let last = perturbed.len() - 1;
+    let nl = perturbed[last] - closure[last];
+    println!(
+        "after {last} s: |δr| {:.1} m, |δv| {:.3} m/s, |φ| {:.2e} rad; worst relative \
+         difference linear vs nonlinear: position {:.4}, velocity {:.4}, attitude {:.4}",
+        block_norm(&nl, POS),
+        block_norm(&nl, VEL),
+        block_norm(&nl, ATT),
+        worst[0],
+        worst[1],
+        worst[2]
+    );
+    // Errors grew well beyond the initial ones (the test is not trivially met).
+    assert!(block_norm(&nl, POS) > 5.0 * block_norm(&dx0, POS), "{nl}");
+    for (j, name) in ["position", "velocity", "attitude"].iter().enumerate() {
+        assert!(
+            worst[j] < 0.01,
+            "{name}: relative difference {:.4}",
+            worst[j]
+        );
+    }
+}
