@@ -133,6 +133,30 @@ def test_allan_recovers_configured_terms(case, preset, rate):
         assert abs(errs[2]) < 0.20, msg
 
 
+def test_navigation_accel_textbook_bias_instability_readout():
+    """min ADEV / 0.664 of the `navigation` accelerometer within 10 % of B = 5 µg.
+
+    Expected curve (exact Gauss–Markov Allan variance of the bank, IEEE 952
+    eq. C.23, + VRW + RRW; docs/arch-imu.md): minimum 3.26 µg → 4.91 µg. With
+    the bank centred at 600 s the curve dipped to 2.27 µg at τ ≈ 5 s (3.42 µg,
+    −31 %), which this record reproduces (3.42 µg). The minimum is taken over
+    τ ≤ T/20 (≥ 20 averaging intervals per point; three axes averaged): over
+    8 seeds of this 24-h, 10-Hz record it read 4.66–4.81 µg, while including the
+    few-interval points τ > T/10 (edf ≈ 3·3) lets a low outlier set the minimum
+    (2.8–4.1 µg), the known downward bias of a minimum of noisy estimates.
+    """
+    hours, rate = 24.0, 10.0
+    ds = imu.simulate_static("navigation", hours * 3600.0, rate, seed=5)
+    av = []
+    for ax in "xyz":
+        tau, ad, _ = allan.adev(ds[f"accel_{ax}_m_s2"].values, rate)
+        av.append(ad**2)
+    ad = np.sqrt(np.mean(av, axis=0))
+    sel = tau <= hours * 3600.0 / 20
+    b_ug = ad[sel].min() / allan.FLICKER_FACTOR / 9.80665e-6
+    assert abs(b_ug / 5.0 - 1) < 0.10, f"B read {b_ug:.3f} µg"
+
+
 def test_cli_allan_writes_plot(tmp_path, capsys):
     out = tmp_path / "allan.png"
     rc = cli.main(

@@ -163,8 +163,8 @@ HIGH = {
     "l_u_m": 1750.0 * FT,
 }
 DT_HIGH = 0.02
-N_HIGH = 2**20  # 5.8 h at 50 Hz: 39 correlation times L/V = 21 s per hour
-NPERSEG_HIGH = 2**13
+N_HIGH = 2**21  # 11.6 h at 50 Hz: 170 correlation times L/V = 21 s per hour
+NPERSEG_HIGH = 2**14  # bins 0.003 Hz apart: every band of the decade holds one
 
 
 @pytest.fixture(scope="module")
@@ -199,7 +199,7 @@ def test_transition_1000_to_2000_ft_is_linear_in_height() -> None:
 
 @pytest.mark.parametrize(
     "kind,key,lo,hi",
-    [("u", "u_m_s", 0.01, 0.1), ("v", "v_m_s", 0.02, 0.2), ("w", "w_m_s", 0.02, 0.2)],
+    [("u", "u_m_s", 0.02, 0.2), ("v", "v_m_s", 0.02, 0.2), ("w", "w_m_s", 0.02, 0.2)],
 )
 def test_high_altitude_welch_psd_matches_analytic(series_high, kind, key, lo, hi) -> None:
     # 2N/NPERSEG − 1 = 255 half-overlapping segments; bins ≥ 1 per band, relative

@@ -23,7 +23,7 @@
 //!
 //! Attitude sign convention (Titterton & Weston 2nd ed. §12.2.1, the "φ-angle"):
 //! c_nb_est = (I − [φ×]) c_nb_true; φ = vee((M^T − M)/2) with M = c_nb_est c_nb_trueᵀ.
-//! Groves (2nd ed. eq. 14.? δψ) uses the opposite sign: φ = −δψ.
+//! Groves (2nd ed. §14.2.4, attitude error δψ) uses the opposite sign: φ = −δψ.
 //!
 //! # Continuous model  ẋ = F x + G w,  E[w wᵀ] = diag(psd) δ(t − s)
 //!
