@@ -77,3 +77,19 @@ fn heights_outside_the_model_are_a_config_error() {
     assert!(msg.starts_with("initial.alt_m:"), "{msg}");
     assert!(msg.contains("Standard Atmosphere"), "{msg}");
 }
+
+#[test]
+fn a_waypoint_above_the_model_is_rejected_by_the_mission_check() {
+    use insloop_core::control::guidance::{MissionConfig, Waypoint};
+    let mut m = MissionConfig {
+        waypoints: vec![
+            Waypoint::ne(0.0, 0.0, 1000.0, 25.0),
+            Waypoint::ne(2000.0, 0.0, 60_000.0, 25.0),
+        ],
+        ..MissionConfig::default()
+    };
+    let e = m.validate("mission").unwrap_err().to_string();
+    assert!(e.starts_with("mission.waypoints[1].alt_m:"), "{e}");
+    m.waypoints[1].alt_m = 30_000.0;
+    assert!(m.validate("mission").is_ok());
+}

@@ -125,3 +125,56 @@ fn phi_propagation_matches_the_nonlinear_sins() {
         );
     }
 }
+
+#[test]
+fn budget_along_the_trajectory_reproduces_the_sins_error_of_each_source() {
+    // Covariance of a rank-one initial term P0 = δx0 δx0ᵀ propagates to
+    // (Φ δx0)(Φ δx0)ᵀ: its σ per component is |δx_lin|, which the test above
+    // ties to the nonlinear SINS. Here the budget's own stepping (F averaged
+    // over 1-s sample pairs from `samples_of`) is held to the SINS directly,
+    // with one term for the initial attitude error and one for the
+    // accelerometer bias; the SINS is run once per term.
+    let earth = Earth::krasovsky();
+    let data = generate(&s_turns_20min(), RATE_HZ);
+    let model = ErrorModel::default();
+    let n = model.dim();
+    let phi0 = Vector3::new(3e-4, -2e-4, 1e-3);
+    let b_a = Vector3::new(50.0, -80.0, 30.0) * UG;
+    let mut x_att = DVector::<f64>::zeros(n);
+    x_att.fixed_rows_mut::<3>(ATT).copy_from(&phi0);
+    let mut x_acc = DVector::<f64>::zeros(n);
+    x_acc.fixed_rows_mut::<3>(BA).copy_from(&b_a);
+    let mut budget = insloop_core::errmodel::Budget::new(
+        model,
+        vec![
+            ("attitude".into(), &x_att * x_att.transpose()),
+            ("accel_bias".into(), &x_acc * x_acc.transpose()),
+        ],
+    );
+    let samples = insloop_core::errmodel::samples_of(&data, RATE_HZ as usize);
+    budget.propagate(&earth, &samples, 1.0);
+
+    let closure = sins_errors(
+        &data,
+        &SVector::zeros(),
+        &Vector3::zeros(),
+        &Vector3::zeros(),
+    );
+    let mut dx_att = SVector::<f64, 9>::zeros();
+    dx_att.fixed_rows_mut::<3>(6).copy_from(&phi0);
+    let e_att = sins_errors(&data, &dx_att, &Vector3::zeros(), &Vector3::zeros());
+    let e_acc = sins_errors(&data, &SVector::zeros(), &Vector3::zeros(), &b_a);
+    let last = e_att.len() - 1;
+    for ((label, p), e) in budget.contributions().into_iter().zip([&e_att, &e_acc]) {
+        let nl = e[last] - closure[last];
+        for i in [POS, POS + 1, VEL, VEL + 1, ATT + 2] {
+            let sigma = p[(i, i)].sqrt();
+            let rel = (sigma - nl[i].abs()) / nl[i].abs();
+            println!(
+                "{label} state {i}: σ {sigma:.4e}, |SINS error| {:.4e}, rel {rel:.4}",
+                nl[i].abs()
+            );
+            assert!(rel.abs() < 0.01, "{label} state {i}: {sigma} vs {}", nl[i]);
+        }
+    }
+}

@@ -458,6 +458,19 @@ pub struct Sample {
     pub omega_ib_b: V3,
 }
 
+/// The samples of an ideal-IMU record every `every` rows (truth, f_b, ω_ib^b),
+/// for [`Budget::propagate`] with Δt = `every`·`data.dt`.
+pub fn samples_of(data: &crate::trajectory::IdealImuData, every: usize) -> Vec<Sample> {
+    (0..data.len())
+        .step_by(every.max(1))
+        .map(|k| Sample {
+            nav: data.truth[k],
+            f_b: data.f_b[k],
+            omega_ib_b: data.omega_ib_b[k],
+        })
+        .collect()
+}
+
 /// Covariance error budget: P = Σ P_i, one P_i per initial-condition term and
 /// per noise source, each propagated P_i ← Φ P_i Φᵀ + Q_d,i (Q_d,i = 0 for
 /// initial terms). Without measurements the sum is exactly the total P
@@ -493,20 +506,47 @@ impl Budget {
         let f = self
             .model
             .system_matrix(earth, &s.nav, &s.f_b, &s.omega_ib_b);
-        let phi = transition(&f, dt);
+        let q: Vec<_> = self
+            .noise
+            .iter()
+            .map(|(src, _)| self.model.q_source(&s.nav, *src))
+            .collect();
+        self.advance(&f, &q, dt);
+    }
+
+    /// Advance from sample `s0` to `s1`, `dt` apart, with F and Q averaged over
+    /// the two ends: exp(Δt(F0 + F1)/2) agrees with the exact transition of a
+    /// linearly varying F to second order (as the midpoint rule), so steps of
+    /// the trajectory's output interval stay accurate through turns.
+    pub fn step_between(&mut self, earth: &Earth, s0: &Sample, s1: &Sample, dt: f64) {
+        let m = &self.model;
+        let f = 0.5
+            * (m.system_matrix(earth, &s0.nav, &s0.f_b, &s0.omega_ib_b)
+                + m.system_matrix(earth, &s1.nav, &s1.f_b, &s1.omega_ib_b));
+        let q: Vec<_> = self
+            .noise
+            .iter()
+            .map(|(src, _)| 0.5 * (m.q_source(&s0.nav, *src) + m.q_source(&s1.nav, *src)))
+            .collect();
+        self.advance(&f, &q, dt);
+    }
+
+    fn advance(&mut self, f: &DMatrix<f64>, q: &[DMatrix<f64>], dt: f64) {
+        let phi = transition(f, dt);
         for (_, p) in &mut self.initial {
             *p = &phi * &*p * phi.transpose();
         }
-        for (src, p) in &mut self.noise {
-            let (_, qd) = discretise(&f, &self.model.q_source(&s.nav, *src), dt);
+        for ((_, p), qc) in self.noise.iter_mut().zip(q) {
+            let (_, qd) = discretise(f, qc, dt);
             *p = &phi * &*p * phi.transpose() + qd;
         }
     }
 
-    /// Propagate along `samples` spaced `dt` apart (F at each interval's start).
+    /// Propagate along `samples` spaced `dt` apart ([`Budget::step_between`]
+    /// on each consecutive pair).
     pub fn propagate(&mut self, earth: &Earth, samples: &[Sample], dt: f64) {
-        for s in samples.iter().take(samples.len().saturating_sub(1)) {
-            self.step(earth, s, dt);
+        for w in samples.windows(2) {
+            self.step_between(earth, &w[0], &w[1], dt);
         }
     }
 

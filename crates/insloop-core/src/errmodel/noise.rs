@@ -118,3 +118,58 @@ impl SensorNoise {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::imu::ImuConfig;
+
+    #[test]
+    fn ar1_white_psd_is_the_long_run_variance_rate() {
+        // Var(Σ_{k<n} v_k Δt) = Δt² Σ_{i,j} σ² d^{|i−j|} (AR(1) autocovariance),
+        // which grows as n Δt·q with q = Δt C²/(1 − d)² for n ≫ 1/(1 − d).
+        let (c, d, dt): (f64, f64, f64) = (0.003, 0.3, 0.01);
+        let s2 = c * c / (1.0 - d * d);
+        let n = 100_000usize;
+        let mut acf_sum = 1.0;
+        for lag in 1..200 {
+            acf_sum += 2.0 * (1.0 - lag as f64 / n as f64) * d.powi(lag);
+        }
+        let var = dt * dt * n as f64 * s2 * acf_sum;
+        let q = ar1_white_psd(c, d, dt);
+        assert!((var / (n as f64 * dt * q) - 1.0).abs() < 1e-4);
+        assert!(ar1_as_markov(c, d, dt).is_none());
+        let (sigma, tau) = ar1_as_markov(c, 0.9, dt).unwrap();
+        assert!((sigma - c / (1.0 - 0.81f64).sqrt()).abs() < 1e-15);
+        assert!((tau - (-dt / 0.9f64.ln())).abs() < 1e-15);
+    }
+
+    #[test]
+    fn presets_map_to_the_expected_terms() {
+        let dt = 0.01;
+        // Thesis: white AR(1) (d = 0.00187) folded into the white PSD, no Markov.
+        let p = ImuConfig::preset("thesis").unwrap().params("imu").unwrap();
+        let g = SensorNoise::from_triad(&p.gyro, dt);
+        assert!(g.markov.is_empty());
+        let want = ar1_white_psd(0.00057, 0.00187, dt);
+        assert!((g.white_psd[0] / want - 1.0).abs() < 1e-12);
+        // Tactical: the bias-instability bank as three triads at τ/20, τ, 20τ
+        // whose variances are those of noise::FlickerBank.
+        let p = ImuConfig::preset("tactical")
+            .unwrap()
+            .params("imu")
+            .unwrap();
+        let g = SensorNoise::from_triad(&p.gyro, dt);
+        assert_eq!(g.markov.len(), 3);
+        let tau = p.gyro.bias_instability_tau[0];
+        assert_eq!(
+            g.markov.iter().map(|m| m.tau_s[0]).collect::<Vec<_>>(),
+            [tau / 20.0, tau, tau * 20.0]
+        );
+        let s = FLICKER_FLOOR_PER_B * p.gyro.bias_instability[0] / FLICKER_FLOOR_PER_SIGMA;
+        let total: f64 = g.markov.iter().map(|m| m.sigma[0].powi(2)).sum();
+        assert!((total / (s * s * 3.4) - 1.0).abs() < 1e-12);
+        assert!((g.white_psd[0] / p.gyro.white_density[0].powi(2) - 1.0).abs() < 1e-12);
+        assert!((g.bias_rw_psd[0] / p.gyro.random_walk[0].powi(2) - 1.0).abs() < 1e-12);
+    }
+}
