@@ -20,7 +20,7 @@ use insloop_core::errmodel::{
     discretise, transition, Budget, ErrorModel, MarkovTriad, Sample, SensorNoise, Source, ATT, BA,
     BG, POS, VEL,
 };
-use insloop_core::ins::NavState;
+use insloop_core::nav::NavState;
 use insloop_core::trajectory::{ideal_imu, KinematicPoint};
 use nalgebra::DMatrix;
 

@@ -6,7 +6,7 @@
 use insloop_core::attitude::{c_nb_from_euler, euler_from_c_nb, Euler, M3, V3};
 use insloop_core::earth::Earth;
 use insloop_core::errmodel::{apply_nav_error, ErrorModel, ATT, BG};
-use insloop_core::ins::NavState;
+use insloop_core::nav::NavState;
 use insloop_core::trajectory::{ideal_imu, KinematicPoint};
 use nalgebra::{DVector, SVector};
 

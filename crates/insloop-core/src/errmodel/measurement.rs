@@ -17,7 +17,7 @@
 use super::{ErrorModel, ATT, BG, POS, VEL};
 use crate::attitude::{skew, V3};
 use crate::earth::Earth;
-use crate::ins::NavState;
+use crate::nav::NavState;
 use nalgebra::DMatrix;
 
 impl ErrorModel {

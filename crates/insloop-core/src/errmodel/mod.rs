@@ -57,7 +57,7 @@ pub mod noise;
 
 use crate::attitude::{skew, M3, V3};
 use crate::earth::Earth;
-use crate::ins::NavState;
+use crate::nav::NavState;
 use nalgebra::{DMatrix, SVector};
 
 pub use noise::{ar1_as_markov, ar1_white_psd, MarkovTriad, SensorNoise};
