@@ -12,11 +12,13 @@
 //!   ed. 5.1 / PZ-90.11 reference document (a = 6 378 136 m, f = 1/298.257 84,
 //!   GM = 398 600.4418 km³/s², ω = 7.292115e-5 rad/s).
 
+use crate::error::{Error, Result};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
+use std::str::FromStr;
 
 /// Which reference ellipsoid.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum EllipsoidKind {
     Krasovsky,
@@ -25,19 +27,34 @@ pub enum EllipsoidKind {
 }
 
 impl EllipsoidKind {
-    pub fn parse(name: &str) -> Option<Self> {
-        match name.to_ascii_lowercase().as_str() {
-            "krasovsky" | "sk42" | "pz42" => Some(Self::Krasovsky),
-            "wgs84" | "wgs-84" => Some(Self::Wgs84),
-            "pz90" | "pz-90" | "pz90.11" | "pz-90.11" => Some(Self::Pz90),
-            _ => None,
-        }
-    }
+    /// The canonical names (scenario files, bindings and the CLI offer these).
+    pub const NAMES: [&'static str; 3] = ["krasovsky", "wgs84", "pz90"];
+
     pub fn name(self) -> &'static str {
         match self {
             Self::Krasovsky => "krasovsky",
             Self::Wgs84 => "wgs84",
             Self::Pz90 => "pz90",
+        }
+    }
+}
+
+/// The one parser of ellipsoid names: the canonical names and the usual
+/// spellings (case-insensitive: "WGS-84", "SK42", "PZ-90.11").
+impl FromStr for EllipsoidKind {
+    type Err = Error;
+    fn from_str(name: &str) -> Result<Self> {
+        match name.to_ascii_lowercase().as_str() {
+            "krasovsky" | "sk42" | "pz42" => Ok(Self::Krasovsky),
+            "wgs84" | "wgs-84" => Ok(Self::Wgs84),
+            "pz90" | "pz-90" | "pz90.11" | "pz-90.11" => Ok(Self::Pz90),
+            _ => Err(Error::config(
+                "earth",
+                format!(
+                    "unknown ellipsoid {name:?} (allowed: {})",
+                    Self::NAMES.join(", ")
+                ),
+            )),
         }
     }
 }
@@ -53,6 +70,29 @@ pub enum GravityModel {
     Somigliana,
     /// A constant magnitude, for analytic tests.
     Constant(f64),
+}
+
+impl GravityModel {
+    /// Names of the formulas a user can choose (`Constant` is for tests).
+    pub const NAMES: [&'static str; 2] = ["helmert", "somigliana"];
+}
+
+/// The one parser of gravity-model names.
+impl FromStr for GravityModel {
+    type Err = Error;
+    fn from_str(name: &str) -> Result<Self> {
+        match name.to_ascii_lowercase().as_str() {
+            "helmert" => Ok(Self::Helmert),
+            "somigliana" => Ok(Self::Somigliana),
+            _ => Err(Error::config(
+                "gravity",
+                format!(
+                    "unknown gravity model {name:?} (allowed: {})",
+                    Self::NAMES.join(", ")
+                ),
+            )),
+        }
+    }
 }
 
 /// An Earth model: ellipsoid, rotation rate and gravity. Cheap to copy.
@@ -137,6 +177,21 @@ impl Earth {
             EllipsoidKind::Krasovsky => Self::krasovsky(),
             EllipsoidKind::Wgs84 => Self::wgs84(),
             EllipsoidKind::Pz90 => Self::pz90(),
+        }
+    }
+
+    /// An Earth model by name: an ellipsoid ("krasovsky", "wgs84", "pz90"),
+    /// optionally with a gravity formula other than its default after a slash
+    /// ("wgs84/helmert", "krasovsky/somigliana").
+    pub fn by_name(name: &str) -> Result<Self> {
+        let (ell, grav) = match name.split_once('/') {
+            Some((a, b)) => (a, Some(b)),
+            None => (name, None),
+        };
+        let earth = Self::from_kind(ell.parse()?);
+        match grav {
+            None => Ok(earth),
+            Some(g) => Ok(earth.with_gravity(g.parse()?)),
         }
     }
 

@@ -26,7 +26,7 @@ use crate::ins::NavState;
 use serde::{Deserialize, Serialize};
 
 /// Initial condition: the aircraft starts trimmed here (scenario key `initial`).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct InitialConfig {
     pub lat_deg: f64,
@@ -50,7 +50,7 @@ impl Default for InitialConfig {
 }
 
 /// A flight-only configuration.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct FlightConfig {
     pub earth: EllipsoidKind,

@@ -35,7 +35,7 @@ use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 
 /// Autopilot design parameters (scenario key `autopilot`).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct AutopilotConfig {
     /// Roll command limit, deg.

@@ -23,7 +23,7 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::{FRAC_PI_2, PI};
 
 /// A waypoint: north/east offsets OR lat/lon, plus height and airspeed.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Waypoint {
     pub north_m: Option<f64>,
@@ -48,7 +48,7 @@ impl Waypoint {
 }
 
 /// Guidance tuning (scenario key `guidance`).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct GuidanceConfig {
     /// Approach angle χ_∞ far from the line, deg.
@@ -70,7 +70,7 @@ impl Default for GuidanceConfig {
 }
 
 /// A mission (scenario key `mission`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct MissionConfig {
     pub waypoints: Vec<Waypoint>,

@@ -34,7 +34,7 @@ pub const H_TROPOPAUSE_M: f64 = 11_000.0;
 pub const GAMMA_AIR: f64 = 1.4;
 
 /// Atmosphere configuration (scenario key `atmosphere`).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct AtmosphereConfig {
     /// Offset of the temperature from the standard day, K (ISA + ΔT).

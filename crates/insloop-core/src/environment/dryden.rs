@@ -37,7 +37,9 @@ pub const KT: f64 = 1852.0 / 3600.0;
 const RETUNE_STEPS: u32 = 100;
 
 /// Turbulence severity (MIL-F-8785C fig. 11 W20 levels).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum Severity {
     #[default]
@@ -69,7 +71,7 @@ impl Severity {
 }
 
 /// Turbulence configuration (scenario key `turbulence`).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct TurbulenceConfig {
     pub severity: Severity,

@@ -15,7 +15,7 @@ use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 
 /// Steady wind (scenario key `wind`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct WindConfig {
     /// Horizontal wind speed at `ref_alt_m` above ground, m/s.
@@ -46,7 +46,7 @@ impl Default for WindConfig {
 }
 
 /// One MIL-F-8785C discrete gust (scenario key `wind.gusts[i]`).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct GustConfig {
     /// Time at which the gust front reaches the aircraft, s.

@@ -122,7 +122,7 @@ impl<'de> Deserialize<'de> for Axes {
 /// Gyro triad. Every key carries its unit; MATLAB `imuSensor`-style aliases
 /// (SI units, as in MATLAB's `gyroparams`) are accepted as alternatives to the
 /// datasheet-unit keys — give one or the other, not both.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct GyroConfig {
     /// In-run constant bias (the seed's O, "MO" of the result table), °/h.
@@ -187,7 +187,7 @@ pub struct GyroConfig {
 }
 
 /// Accelerometer triad (same structure as [`GyroConfig`]).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct AccelConfig {
     /// In-run constant bias (the seed's W), mg.
@@ -304,7 +304,7 @@ impl Default for AccelConfig {
 }
 
 /// The whole IMU: installation in the airframe plus the two triads.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct ImuConfig {
     /// Installation misalignment (φ_X, φ_Y, φ_Z) of the instrument axes

@@ -44,7 +44,7 @@ impl NavState {
 }
 
 /// Mechanisation algorithm.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum Algorithm {
     Seed,
@@ -71,7 +71,7 @@ impl Algorithm {
 }
 
 /// Vertical-channel mode.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum VerticalChannel {
     /// Free inertial integration (unstable, time constant √(R/2g)).

@@ -163,17 +163,7 @@ impl StationaryBias {
             ));
         }
         let n_steps = (dur * rate).round() as u64;
-        let earth = EllipsoidKind::parse(&cfg.earth)
-            .map(Earth::from_kind)
-            .ok_or_else(|| {
-                Error::config(
-                    "earth",
-                    format!(
-                        "unknown ellipsoid {:?} (allowed: krasovsky, wgs84, pz90)",
-                        cfg.earth
-                    ),
-                )
-            })?;
+        let earth = Earth::from_kind(cfg.earth.parse::<EllipsoidKind>()?);
         let imu_cfg = match &cfg.imu {
             Some(t) => ImuConfig::from_toml(t, "imu")?,
             None => {

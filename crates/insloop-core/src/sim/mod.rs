@@ -5,6 +5,7 @@ pub mod dispersion;
 pub mod engine;
 pub mod output;
 pub mod scenario;
+pub mod schema;
 pub mod stats;
 
 pub use engine::{run, Sim, CHANNELS};

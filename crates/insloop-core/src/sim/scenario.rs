@@ -28,7 +28,7 @@ pub const SCHEMA_VERSION: u32 = 1;
 
 /// Time steps: the IMU (= dynamics) rate, the control rate as a divisor of
 /// it, and the recording rate.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct RatesConfig {
     pub imu_hz: f64,
@@ -49,7 +49,7 @@ impl Default for RatesConfig {
 }
 
 /// The SINS: algorithm, vertical channel, initial (alignment) errors.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct InsConfig {
     pub algorithm: Algorithm,
@@ -75,7 +75,7 @@ impl Default for InsConfig {
 }
 
 /// What the autopilot is fed.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum NavSource {
     /// The SINS solution and the (compensated) gyro rates: "control by SINS data".
@@ -84,7 +84,7 @@ pub enum NavSource {
     Truth,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct NavigationConfig {
     pub source: NavSource,
@@ -99,9 +99,9 @@ impl Default for NavigationConfig {
 }
 
 /// The file as written (sections with presets still as tables).
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
-struct ScenarioFile {
+pub(super) struct ScenarioFile {
     schema_version: u32,
     #[serde(default)]
     name: String,
@@ -113,10 +113,13 @@ struct ScenarioFile {
     #[serde(default)]
     rates: RatesConfig,
     #[serde(default)]
+    #[schemars(schema_with = "super::schema::flight_section")]
     flight: toml::Table,
     #[serde(default)]
+    #[schemars(schema_with = "super::schema::imu_section")]
     imu: toml::Table,
     #[serde(default)]
+    #[schemars(schema_with = "super::schema::thermal_section")]
     thermal: toml::Table,
     #[serde(default)]
     compensation: CompensationConfig,
@@ -125,6 +128,7 @@ struct ScenarioFile {
     #[serde(default)]
     navigation: NavigationConfig,
     #[serde(default)]
+    #[schemars(schema_with = "super::schema::dispersion_section")]
     dispersion: toml::Table,
 }
 

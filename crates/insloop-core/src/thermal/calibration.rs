@@ -54,7 +54,9 @@ use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
 /// Temperature profile of the chamber.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum ChamberProfile {
     /// Hold each set-point for a dwell, then record every position.
@@ -75,7 +77,7 @@ impl ChamberProfile {
 }
 
 /// The chamber run and the fit.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct ChamberConfig {
     pub profile: ChamberProfile,

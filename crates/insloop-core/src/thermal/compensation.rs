@@ -23,7 +23,7 @@ use serde::{Deserialize, Serialize};
 /// [c0, c1, c2, c3] in ascending powers of x = T_meas − t_ref_c (terms above
 /// `order` are zero). Units: c_k of a bias in (m/s² or rad/s)/°C^k, of a scale
 /// factor in ppm/°C^k. The optional `*_sigma_*` arrays are the fit's 1σ.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CompensationTable {
     pub t_ref_c: f64,
@@ -282,7 +282,9 @@ impl Compensator {
 }
 
 /// Where the compensation table comes from.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum CompensationSource {
     /// Run the simulated thermal chamber on this IMU (the realistic case).
@@ -295,7 +297,7 @@ pub enum CompensationSource {
 }
 
 /// The scenario switch and the table's origin.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct CompensationConfig {
     /// The one switch of the thesis experiment: compensation on or off.

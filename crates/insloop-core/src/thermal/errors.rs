@@ -27,7 +27,7 @@ use crate::imu::SensorPerturbation;
 use serde::{Deserialize, Serialize};
 
 /// Temperature-dependent accelerometer errors, per axis (x, y, z).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct AccelThermalConfig {
     /// Bias polynomial [c1, c2, c3] per axis: m/s²/°C, m/s²/°C², m/s²/°C³.
@@ -41,7 +41,7 @@ pub struct AccelThermalConfig {
 }
 
 /// Temperature-dependent gyro errors, per axis (x, y, z).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct GyroThermalConfig {
     /// Bias polynomial [c1, c2, c3] per axis: rad/s/°C, rad/s/°C², rad/s/°C³.

@@ -46,7 +46,7 @@ pub const THESIS_REFERENCE_FLIGHT: [(f64, f64); 4] = [
 
 /// Thermal description of one IMU: dynamics, temperature sensor and the
 /// temperature-dependent error coefficients (the truth the simulation applies).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct ThermalConfig {
     /// Reference temperature of the error polynomials, °C (x = T − t_ref_c).

@@ -37,7 +37,7 @@ use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 
 /// Parameters of the IMU temperature dynamics.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct ThermalModelConfig {
     /// IMU temperature at power-on, °C; absent = the ambient at the start.
