@@ -1,4 +1,4 @@
-"""Closed-loop speed, end to end through the Python API (issue 6).
+"""Closed-loop speed, end to end through the Python API.
 
 The full loop — 6-DOF aircraft with Dryden turbulence and wind, the thesis IMU
 with all its errors, the thermal model, compensation, the SINS and the

@@ -1,6 +1,6 @@
 """End-to-end replay speed: Python API → Rust SINS → xarray result.
 
-Issue 2 asks ≥ 3 M steps/s single core for 100 Hz increments through
+The target is ≥ 3 M steps/s single core for 100 Hz increments through
 `increments` and rates through `seed`, linear in duration. This times
 ``insloop.replay`` on in-memory arrays (file parsing excluded; it is reported
 separately for CSV) for 10, 30 and 60 minutes of the built-in S-turn flight.

@@ -1,4 +1,4 @@
-"""Monte Carlo over the closed loop (issue 7 with issue 6): the scenario run
+"""Monte Carlo over the closed loop: the scenario run
 kind, its determinism, dispersions, and the report."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Monte Carlo statistics against theory (issue 7, "statistics check").
+"""Monte Carlo statistics against theory.
 
 Stationary, level SINS at the equator, vertical channel fixed, accelerometer
 turn-on bias b ~ N(0, sigma_b) per axis and run, nothing else. Single-channel

@@ -1,4 +1,4 @@
-"""Replay of IMU logs (issue 2): exact file round trips and rejection of every
+"""Replay of IMU logs: exact file round trips and rejection of every
 kind of bad file with a message naming the row/column."""
 
 from __future__ import annotations
@@ -31,8 +31,8 @@ def test_file_replays_bit_identical_to_memory(tmp_path, turn_data, fmt, kind, al
         turn_data.imu(kind), turn_data.init, truth=turn_data.truth(), algorithm=algorithm
     )
     _same(from_file, in_memory)
-    # and the solution is a real one: closure over 30 s of manoeuvre (issue 2
-    # allows 5 m over 30 min for increments; 30 s must be far inside)
+    # and the solution is a real one: closure over 30 s of manoeuvre (the
+    # requirement allows 5 m over 30 min for increments; 30 s must be far inside)
     s = from_file.summary()
     assert s["err_horizontal_m_max"] < 0.5
 

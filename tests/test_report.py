@@ -1,5 +1,5 @@
 """The HTML report: self-contained, every figure renders, no console errors
-(headless Chromium via Selenium, as DESIGN.md/issue 6 require)."""
+(headless Chromium via Selenium, as DESIGN.md requires)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The closed loop from Python and the CLI (issue 6)."""
+"""The closed loop from Python and the CLI."""
 
 from __future__ import annotations
 
@@ -42,7 +42,7 @@ def test_thesis_table_accelerometer_rows_against_the_thesis(thesis_run):
     # DESIGN.md §2 (seed result table): uncompensated accel POST 0.014649 /
     # 0.024414 / 0.012878 m/s², SIGMA 0.00473 / 0.00839 / 0.003967 m/s²;
     # compensated SIGMA 0.00183 / 0.00153 / 0.00102 m/s²; MO 0.00049 m/s² in
-    # both columns (the non-thermal systematic part). Issue 4 allows ±25 %.
+    # both columns (the non-thermal systematic part). The acceptance tolerance is ±25 %.
     out, _ = thesis_run
     t = insloop.thesis_table(
         insloop.load_result(out / "thesis-no-tc.nc").dataset,
@@ -90,7 +90,7 @@ def test_run_result_contract_and_netcdf(tmp_path):
     back = insloop.load_result(res.to_netcdf(tmp_path / "r.nc"))
     np.testing.assert_array_equal(back.dataset.err_up_m.values, ds.err_up_m.values)
     assert back.dataset.attrs["scenario"] == "ideal-imu"
-    # The ideal IMU adds nothing: closure level (issue 2: < 5 m / 30 min).
+    # The ideal IMU adds nothing: closure level (the SINS closure limit: < 5 m / 30 min).
     assert res.summary()["err_horizontal_m_max"] < 0.1
 
 
@@ -134,7 +134,7 @@ def test_schema_is_json_and_rejects_unknown_keys():
     r = cli("schema")
     s = json.loads(r.stdout)
     assert s["additionalProperties"] is False
-    assert s["properties"]["ins"]["properties"]["algorithm"]["enum"] == ["increments", "seed"]
+    assert set(s["properties"]["ins"]["properties"]["algorithm"]["enum"]) == {"increments", "seed"}
     assert "duration_s" in s["required"]
 
 

@@ -1,4 +1,4 @@
-"""Trajectory generation (issue 2, open-loop mode)."""
+"""Trajectory generation (open-loop mode)."""
 
 from __future__ import annotations
 

@@ -13,7 +13,6 @@ from .flight import (
     dryden_series,
     flight_config_default,
     isa,
-    simulate_flight,
     trim,
 )
 from .montecarlo import monte_carlo
@@ -45,7 +44,6 @@ __all__ = [
     "dryden_series",
     "flight_config_default",
     "isa",
-    "simulate_flight",
     "trim",
     "calibrate",
     "thermal",

@@ -10,6 +10,9 @@ __version__: str
 _F = npt.NDArray[np.float64]
 
 # ---- Earth, trajectory, SINS (crates/insloop-py/src/nav.rs)
+ELLIPSOIDS: list[str]
+GRAVITY_MODELS: list[str]
+
 def earth_constants(earth: str) -> dict[str, Any]: ...
 def gravity(earth: str, lat_rad: float, alt_m: float) -> float: ...
 def radii(earth: str, lat_rad: float) -> tuple[float, float]: ...
@@ -37,7 +40,7 @@ def run_ins(
 def nav_errors(ins: _F, truth: _F, earth: str = "krasovsky") -> _F: ...
 def ideal_imu_batch(geo: _F, euler: _F, earth: str = "krasovsky") -> tuple[_F, _F, _F]: ...
 
-# --- flight (issue 5): crates/insloop-py/src/flight.rs ---
+# --- flight: crates/insloop-py/src/flight.rs ---
 
 def isa(
     alt_m: npt.NDArray[np.float64], temperature_offset_k: float = 0.0
@@ -69,11 +72,8 @@ def trim(
     temperature_offset_k: float = 0.0,
 ) -> dict[str, float]: ...
 def flight_config_default() -> str: ...
-def simulate_flight(
-    config_toml: str = "", duration_s: float = 60.0, record_every: int = 10
-) -> dict[str, Any]: ...
 
-# ---- thermal (issue 4): crates/insloop-py/src/thermal.rs ----
+# ---- thermal: crates/insloop-py/src/thermal.rs ----
 
 def thermal_preset(name: str) -> dict[str, Any]: ...
 def chamber_defaults() -> dict[str, Any]: ...
@@ -100,7 +100,7 @@ def thermal_compensate(
     dt_s: float | None = None,
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
 
-# ---- IMU error model (crates/insloop-py/src/imu.rs; issue 3) ----
+# ---- IMU error model: crates/insloop-py/src/imu.rs ----
 
 def imu_presets() -> list[str]:
     """Names of the built-in IMU presets."""
@@ -134,7 +134,7 @@ def imu_static(
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
     """Static IMU record, as block means (rates) or block sums (increments)."""
 
-# --- Monte Carlo (issue 7): crates/insloop-py/src/montecarlo.rs ---
+# --- Monte Carlo: crates/insloop-py/src/montecarlo.rs ---
 def mc_run_kinds() -> list[str]:
     """Names of the run kinds a Monte Carlo can drive."""
 
@@ -165,3 +165,11 @@ class McAccumulator:
     def missing(self) -> list[tuple[int, int]]: ...
     def finish(self, percentiles: list[float]) -> dict[str, Any]:
         """Flat arrays: stats [c*n_t + k], percentiles [(i*n_hist + h)*n_t + k]."""
+
+# ---- closed loop: crates/insloop-py/src/sim.rs ----
+
+SIM_CHANNELS: list[str]
+
+def scenario_resolve(text: str, source: str = "scenario") -> str: ...
+def scenario_run(text: str, source: str = "scenario", run_index: int = 0) -> dict[str, Any]: ...
+def scenario_json_schema() -> str: ...

@@ -42,12 +42,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"insloop {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMANDS:
+        # Every listed command ships with the package: failing to import one
+        # is a bug, reported with the command's name rather than skipped.
         try:
             mod = importlib.import_module(f".commands.{name}", __package__)
-        except ModuleNotFoundError as exc:  # a command not built yet
-            if exc.name and exc.name.endswith(f"commands.{name}"):
-                continue
-            raise
+        except Exception as exc:
+            raise ImportError(f"insloop: command '{name}' failed to import: {exc}") from exc
         mod.register(sub)
     return parser
 

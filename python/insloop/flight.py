@@ -1,4 +1,7 @@
-"""Flight models: ISA atmosphere, Dryden turbulence, trim and truth-navigation flight.
+"""Flight models: ISA atmosphere, Dryden turbulence and trim.
+
+A flight with truth navigation is a scenario with ``[navigation] source =
+"truth"`` flown by :func:`insloop.run`.
 
 Thin wrappers over the Rust core (``insloop._core``); all time stepping is in Rust.
 Units are in the names: ``alt_m``, ``airspeed_m_s``, ``temperature_offset_k``.
@@ -6,21 +9,18 @@ Units are in the names: ``alt_m``, ``airspeed_m_s``, ``temperature_offset_k``.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
 from . import _core
 from .errors import InputError
-from .tables import to_toml_text
 
 __all__ = [
     "dryden_params",
     "dryden_series",
     "flight_config_default",
     "isa",
-    "simulate_flight",
     "trim",
 ]
 
@@ -109,27 +109,3 @@ def trim(
 def flight_config_default() -> str:
     """The default flight configuration as TOML text (every key, with its default)."""
     return _core.flight_config_default()
-
-
-def simulate_flight(
-    config: str | Mapping[str, Any] | None = None,
-    duration_s: float = 60.0,
-    record_every: int = 10,
-) -> dict[str, Any]:
-    """Fly with truth navigation (aircraft + environment + autopilot + guidance).
-
-    ``config`` is TOML text or a nested dict with the keys of
-    :func:`flight_config_default`; missing keys take their defaults. Returns numpy
-    arrays (``t_s``, ``true_*``, ``airspeed_m_s``, ``wind_*``, ``cross_track_m``,
-    surfaces …) and ``status``/``status_t_s``: ``"ok"`` or how and when the run
-    ended (``"ground_impact"``, ``"stall"``, ``"loss_of_control"``, ``"diverged"``).
-    """
-    if config is None:
-        text = ""
-    elif isinstance(config, str):
-        text = config
-    elif isinstance(config, Mapping):
-        text = to_toml_text(config)
-    else:
-        raise InputError("config must be TOML text, a dict or None")
-    return _core.simulate_flight(text, float(duration_s), int(record_every))

@@ -1,4 +1,4 @@
-"""Monte Carlo over seeded runs with streaming statistics (issue 7).
+"""Monte Carlo over seeded runs with streaming statistics.
 
 ``monte_carlo(kind, runs, seed, ...)`` runs ``runs`` flights of a run kind in
 the Rust core, batch by batch, and returns an ``xarray.Dataset`` with, for
@@ -60,8 +60,10 @@ def resolve(spec: str | os.PathLike, config: dict | None = None) -> tuple[str, d
     """(run kind, configuration) of a run-kind name or a TOML file.
 
     A TOML file names its kind (``kind = "stationary_bias"``); the other keys
-    are the kind's configuration, updated by ``config``. This is the one place
-    that maps a scenario to a run kind (the closed loop will add its arm).
+    are the kind's configuration, updated by ``config``. A scenario (built-in
+    name, or a file with ``schema_version`` and no ``kind``) is the
+    ``"scenario"`` kind: the closed loop. This is the one place that maps a
+    file to a run kind.
     """
     spec_s = str(spec)
     if spec_s in run_kinds():

@@ -24,8 +24,9 @@ from .result import Result, make_dataset
 from .tables import read_table, read_toml, where
 
 ALGORITHMS = ("increments", "seed")
-EARTHS = ("krasovsky", "wgs84", "pz90")
-GRAVITIES = ("helmert", "somigliana")
+# The names the core's parsers accept (earth::EllipsoidKind, earth::GravityModel).
+EARTHS = tuple(_core.ELLIPSOIDS)
+GRAVITIES = tuple(_core.GRAVITY_MODELS)
 VERTICALS = ("inertial", "fixed")
 
 # Units people log in; each maps to the hint we give.

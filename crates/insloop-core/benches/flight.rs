@@ -1,5 +1,5 @@
 //! Flight dynamics + environment + autopilot + guidance at 100 Hz, truth
-//! navigation (issue 5: ≥ 1 million steps per second per core).
+//! navigation (target: ≥ 1 million steps per second per core).
 //! Run: `cargo bench -p insloop-core --bench flight`.
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};

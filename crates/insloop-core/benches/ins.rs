@@ -1,4 +1,4 @@
-//! SINS replay speed (issue 2: ≥ 3 M steps/s single core, linear in duration).
+//! SINS replay speed (target: ≥ 3 M steps/s single core, linear in duration).
 //! Input: ideal IMU data of the 30-min S-turn flight at 100 Hz, replayed for
 //! 10 and 60 minutes (tiled) to show the cost per step is constant.
 

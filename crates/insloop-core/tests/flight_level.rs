@@ -1,5 +1,5 @@
 //! Ten minutes of level flight from trim in calm air, truth navigation
-//! (issue 5 "must show": altitude within ±1 m, airspeed within ±0.5 m/s).
+//! (required: altitude within ±1 m, airspeed within ±0.5 m/s).
 
 use insloop_core::flight::{Flight, FlightConfig};
 

@@ -1,4 +1,4 @@
-//! Mission following with truth navigation (issue 5 "must show").
+//! Mission following with truth navigation.
 //!
 //! The mission is a 2 km square at 300 m with a climb to 320 m on one leg, then a
 //! loiter. Cross-track error is computed here independently of the guidance code,

@@ -1,6 +1,6 @@
 //! Trim: level flight on the rotating ellipsoid. Reference: the equations of
 //! motion themselves — at the trim point every acceleration must vanish (the
-//! issue's requirement: residual ≤ 1e-6 in the accelerations).
+//! requirement: residual ≤ 1e-6 in the accelerations).
 
 use insloop_core::aircraft::{trim, Airframe, RigidBody, TrimCondition};
 use insloop_core::attitude::V3;

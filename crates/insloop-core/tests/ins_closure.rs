@@ -1,6 +1,6 @@
 //! Closure: ideal IMU from a known trajectory → SINS must reproduce the truth
 //! (DESIGN.md §5; pyins tests/test_strapdown.py does the same check).
-//! Limits from issue 2: 1 h stationary / cruise < 1 m horizontal for both
+//! Required limits: 1 h stationary / cruise < 1 m horizontal for both
 //! algorithms; 30-min manoeuvring flight < 5 m with `increments`.
 
 mod common;

@@ -1,4 +1,4 @@
-//! The closed loop (issue 6): with an ideal IMU it adds no error of its own;
+//! The closed loop: with an ideal IMU it adds no error of its own;
 //! its records keep the contract; failures end a run with a status.
 
 use insloop_core::sim::{run, RunStatus, Scenario};
@@ -49,7 +49,7 @@ fn max_abs(v: &[f64]) -> f64 {
 
 #[test]
 fn val_ideal_imu_closed_loop_is_at_closure_level() {
-    // Issue 2's closure limit for a manoeuvring flight with `increments` is
+    // The SINS closure limit for a manoeuvring flight with `increments` is
     // < 5 m over 30 min; the loop must not add error: same bound, 10 min, and
     // in practice centimetres.
     for source in ["truth", "sins"] {

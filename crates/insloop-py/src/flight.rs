@@ -1,14 +1,15 @@
-//! Bindings of the flight models: ISA, Dryden, trim, truth-navigation flight.
+//! Bindings of the flight models: ISA, Dryden, trim (a closed-loop flight with
+//! truth navigation is a scenario with `[navigation] source = "truth"`).
 //! Conversion and errors only; the physics is in insloop-core.
 
+use crate::convert;
 use crate::errors::{bad_arg, to_py};
 use insloop_core::aircraft::{trim as trim_core, Airframe, RigidBody, TrimCondition};
 use insloop_core::attitude::{euler_from_c_nb, V3};
-use insloop_core::earth::{Earth, EllipsoidKind};
 use insloop_core::environment::{
     AtmosphereConfig, Dryden, DrydenParams, Isa, Severity, TurbulenceConfig,
 };
-use insloop_core::flight::{Flight, FlightConfig};
+use insloop_core::flight::FlightConfig;
 use numpy::{IntoPyArray, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -148,21 +149,18 @@ fn dryden_series<'py>(
     if n > 100_000_000 {
         return Err(bad_arg("n must be ≤ 1e8"));
     }
-    let (out, params) = py.detach(|| {
+    let (series, params) = py.detach(|| {
         let mut d = Dryden::new(&cfg, wingspan_m, dt_s, alt_m, airspeed_m_s, seed, run);
-        let mut out: Vec<Vec<f64>> = (0..6).map(|_| Vec::with_capacity(n)).collect();
-        for _ in 0..n {
-            let s = d.step(alt_m, airspeed_m_s);
-            for (k, v) in [s.vel_b, s.rate_b]
-                .iter()
-                .flat_map(|x| x.iter())
-                .enumerate()
-            {
-                out[k].push(*v);
-            }
-        }
-        (out, d.params())
+        (d.series(n, alt_m, airspeed_m_s), d.params())
     });
+    let out: Vec<Vec<f64>> = (0..6)
+        .map(|k| {
+            series
+                .iter()
+                .map(|s| if k < 3 { s.vel_b[k] } else { s.rate_b[k - 3] })
+                .collect()
+        })
+        .collect();
     let d = PyDict::new(py);
     for (name, v) in ["u_m_s", "v_m_s", "w_m_s", "p_rad_s", "q_rad_s", "r_rad_s"]
         .iter()
@@ -190,17 +188,12 @@ fn trim<'py>(
     temperature_offset_k: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let af = Airframe::by_name_or_path(airframe).map_err(to_py)?;
-    let kind = EllipsoidKind::parse(earth).ok_or_else(|| {
-        to_py(insloop_core::Error::config(
-            "earth",
-            format!("unknown ellipsoid {earth:?}"),
-        ))
-    })?;
+    let earth = convert::earth(earth)?;
     let atm = AtmosphereConfig {
         temperature_offset_k,
     };
     atm.validate("atmosphere").map_err(to_py)?;
-    let rb = RigidBody::new(af, Earth::from_kind(kind), V3::zeros());
+    let rb = RigidBody::new(af, earth, V3::zeros());
     let c = TrimCondition {
         lat: lat_deg.to_radians(),
         lon: 0.0,
@@ -231,110 +224,11 @@ fn flight_config_default() -> PyResult<String> {
     FlightConfig::default().to_toml().map_err(to_py)
 }
 
-/// Fly a configuration (TOML text) with truth navigation for `duration_s`,
-/// recording every `record_every`-th step. Returns a dict of numpy arrays plus
-/// `status` and `status_t_s` (how the run ended).
-#[pyfunction]
-#[pyo3(signature = (config_toml = "", duration_s = 60.0, record_every = 10))]
-fn simulate_flight<'py>(
-    py: Python<'py>,
-    config_toml: &str,
-    duration_s: f64,
-    record_every: usize,
-) -> PyResult<Bound<'py, PyDict>> {
-    let cfg = FlightConfig::from_toml_str(config_toml).map_err(to_py)?;
-    if !(duration_s > 0.0 && duration_s <= 86_400.0) {
-        return Err(bad_arg("duration_s must be within (0, 86400]"));
-    }
-    if record_every == 0 {
-        return Err(bad_arg("record_every must be ≥ 1"));
-    }
-    const NAMES: [&str; 21] = [
-        "t_s",
-        "true_lat_deg",
-        "true_lon_deg",
-        "true_alt_m",
-        "true_v_east_m_s",
-        "true_v_north_m_s",
-        "true_v_up_m_s",
-        "true_heading_deg",
-        "true_pitch_deg",
-        "true_roll_deg",
-        "airspeed_m_s",
-        "alpha_deg",
-        "wind_east_m_s",
-        "wind_north_m_s",
-        "wind_up_m_s",
-        "cross_track_m",
-        "elevator_rad",
-        "aileron_rad",
-        "rudder_rad",
-        "throttle",
-        "roll_cmd_deg",
-    ];
-    let (cols, status) = py
-        .detach(|| -> insloop_core::Result<_> {
-            let mut f = Flight::new(&cfg)?;
-            let steps = (duration_s / cfg.dt_s).round() as u64;
-            let mut cols: Vec<Vec<f64>> = vec![Vec::new(); NAMES.len()];
-            let push = |f: &Flight, cols: &mut Vec<Vec<f64>>| {
-                let t = f.truth();
-                let e = euler_from_c_nb(&t.c_nb);
-                let row = [
-                    t.t_s,
-                    t.lat.to_degrees(),
-                    t.lon.to_degrees(),
-                    t.alt_m,
-                    t.v_n.x,
-                    t.v_n.y,
-                    t.v_n.z,
-                    e.heading.to_degrees(),
-                    e.pitch.to_degrees(),
-                    e.roll.to_degrees(),
-                    t.airspeed_m_s,
-                    t.alpha.to_degrees(),
-                    t.wind_n.x,
-                    t.wind_n.y,
-                    t.wind_n.z,
-                    f.guidance.cross_track_m,
-                    t.controls.elevator,
-                    t.controls.aileron,
-                    t.controls.rudder,
-                    t.controls.throttle,
-                    f.autopilot.roll_cmd.to_degrees(),
-                ];
-                for (c, v) in cols.iter_mut().zip(row) {
-                    c.push(v);
-                }
-            };
-            push(&f, &mut cols);
-            for k in 1..=steps {
-                let st = f.step();
-                if k % record_every as u64 == 0 || !st.is_ok() {
-                    push(&f, &mut cols);
-                }
-                if !st.is_ok() {
-                    break;
-                }
-            }
-            Ok((cols, f.status))
-        })
-        .map_err(to_py)?;
-    let d = PyDict::new(py);
-    for (name, c) in NAMES.iter().zip(cols) {
-        d.set_item(*name, c.into_pyarray(py))?;
-    }
-    d.set_item("status", status.name())?;
-    d.set_item("status_t_s", status.t_s())?;
-    Ok(d)
-}
-
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(isa, m)?)?;
     m.add_function(wrap_pyfunction!(dryden_params, m)?)?;
     m.add_function(wrap_pyfunction!(dryden_series, m)?)?;
     m.add_function(wrap_pyfunction!(trim, m)?)?;
     m.add_function(wrap_pyfunction!(flight_config_default, m)?)?;
-    m.add_function(wrap_pyfunction!(simulate_flight, m)?)?;
     Ok(())
 }

@@ -1,12 +1,13 @@
 //! Bindings of the IMU error model: presets, configuration merging and the
 //! corruption of ideal samples (the time loop runs in Rust, GIL released).
 
+use crate::convert::{dict_to_table, table_to_dict};
 use crate::errors::{bad_arg, to_py};
 use insloop_core::attitude::V3;
 use insloop_core::imu::{Imu, ImuConfig, SensorPerturbation, PRESETS};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+use pyo3::types::PyDict;
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(imu_presets, m)?)?;
@@ -14,92 +15,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(imu_corrupt, m)?)?;
     m.add_function(wrap_pyfunction!(imu_static, m)?)?;
     Ok(())
-}
-
-/// Python value → TOML value (dicts, lists, numbers, strings, booleans).
-fn to_toml(key: &str, v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
-    if v.is_instance_of::<PyBool>() {
-        return Ok(toml::Value::Boolean(v.extract()?));
-    }
-    if v.is_instance_of::<PyInt>() {
-        return Ok(match v.extract::<i64>() {
-            Ok(i) => toml::Value::Integer(i),
-            Err(_) => toml::Value::Float(v.extract()?),
-        });
-    }
-    if v.is_instance_of::<PyFloat>() {
-        return Ok(toml::Value::Float(v.extract()?));
-    }
-    if v.is_instance_of::<PyString>() {
-        return Ok(toml::Value::String(v.extract()?));
-    }
-    if let Ok(d) = v.cast::<PyDict>() {
-        return Ok(toml::Value::Table(dict_to_table(key, d)?));
-    }
-    if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() || v.hasattr("tolist")? {
-        let seq = if v.hasattr("tolist")? {
-            v.call_method0("tolist")?
-        } else {
-            v.clone()
-        };
-        if !(seq.is_instance_of::<PyList>() || seq.is_instance_of::<PyTuple>()) {
-            // A numpy scalar: tolist() gives a Python number.
-            return to_toml(key, &seq);
-        }
-        let mut out = Vec::new();
-        for (i, x) in seq.try_iter()?.enumerate() {
-            out.push(to_toml(&format!("{key}[{i}]"), &x?)?);
-        }
-        return Ok(toml::Value::Array(out));
-    }
-    Err(to_py(insloop_core::Error::config(
-        key,
-        format!(
-            "unsupported value of type {}",
-            v.get_type()
-                .name()
-                .map(|n| n.to_string())
-                .unwrap_or_default()
-        ),
-    )))
-}
-
-pub(crate) fn dict_to_table(prefix: &str, d: &Bound<'_, PyDict>) -> PyResult<toml::Table> {
-    let mut t = toml::Table::new();
-    for (k, v) in d.iter() {
-        let k: String = k
-            .extract()
-            .map_err(|_| bad_arg(format!("{prefix}: keys must be strings")))?;
-        let path = format!("{prefix}.{k}");
-        t.insert(k, to_toml(&path, &v)?);
-    }
-    Ok(t)
-}
-
-fn toml_to_py<'py>(py: Python<'py>, v: &toml::Value) -> PyResult<Bound<'py, PyAny>> {
-    Ok(match v {
-        toml::Value::Boolean(b) => PyBool::new(py, *b).to_owned().into_any(),
-        toml::Value::Integer(i) => i.into_pyobject(py)?.into_any(),
-        toml::Value::Float(f) => f.into_pyobject(py)?.into_any(),
-        toml::Value::String(s) => s.into_pyobject(py)?.into_any(),
-        toml::Value::Array(a) => {
-            let l = PyList::empty(py);
-            for x in a {
-                l.append(toml_to_py(py, x)?)?;
-            }
-            l.into_any()
-        }
-        toml::Value::Table(t) => table_to_dict(py, t)?.into_any(),
-        toml::Value::Datetime(d) => d.to_string().into_pyobject(py)?.into_any(),
-    })
-}
-
-fn table_to_dict<'py>(py: Python<'py>, t: &toml::Table) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    for (k, v) in t {
-        d.set_item(k, toml_to_py(py, v)?)?;
-    }
-    Ok(d)
 }
 
 /// The preset `preset` with `overrides` (a dict laid out as the `[imu]`

@@ -2,8 +2,8 @@
 //! (GIL released, Ctrl-C and progress polled from the waiting thread), and
 //! the accumulator that merges serialised batches.
 
+use crate::convert::dict_to_table;
 use crate::errors::{bad_arg, to_py};
-use crate::imu::dict_to_table;
 use insloop_core::montecarlo::{
     kinds, run_batch_with, serial, Accumulator, BatchConfig, Control, RunKind,
 };

@@ -1,8 +1,9 @@
 //! Bindings of the Earth model, trajectory generator and SINS replay.
 
+use crate::convert;
 use crate::errors::{bad_arg, to_py};
 use insloop_core::attitude::{c_nb_from_euler, Euler, V3};
-use insloop_core::earth::{Earth, EllipsoidKind};
+use insloop_core::earth::{EllipsoidKind, GravityModel};
 use insloop_core::ins::replay::{replay, ImuLog, ReplayOptions};
 use insloop_core::ins::{nav_error, Algorithm, NavState, VerticalChannel, VerticalRef};
 use insloop_core::trajectory::{Trajectory, TrajectorySpec};
@@ -12,6 +13,9 @@ use pyo3::types::PyDict;
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(earth_constants, m)?)?;
+    // The names the core's parsers accept (for CLI choices and docs).
+    m.add("ELLIPSOIDS", EllipsoidKind::NAMES.to_vec())?;
+    m.add("GRAVITY_MODELS", GravityModel::NAMES.to_vec())?;
     m.add_function(wrap_pyfunction!(gravity, m)?)?;
     m.add_function(wrap_pyfunction!(radii, m)?)?;
     m.add_function(wrap_pyfunction!(generate_trajectory, m)?)?;
@@ -21,38 +25,10 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     Ok(())
 }
 
-/// An Earth model by name: "krasovsky", "wgs84" or "pz90", optionally with a
-/// gravity formula other than the ellipsoid's default: "wgs84/helmert",
-/// "krasovsky/somigliana".
-pub fn parse_earth(name: &str) -> PyResult<Earth> {
-    use insloop_core::earth::GravityModel;
-    let (ell, grav) = match name.split_once('/') {
-        Some((a, b)) => (a, Some(b)),
-        None => (name, None),
-    };
-    let earth = EllipsoidKind::parse(ell)
-        .map(Earth::from_kind)
-        .ok_or_else(|| {
-            to_py(insloop_core::Error::config(
-                "earth",
-                format!("unknown ellipsoid '{ell}' (allowed: krasovsky, wgs84, pz90)"),
-            ))
-        })?;
-    match grav {
-        None => Ok(earth),
-        Some("helmert") => Ok(earth.with_gravity(GravityModel::Helmert)),
-        Some("somigliana") => Ok(earth.with_gravity(GravityModel::Somigliana)),
-        Some(g) => Err(to_py(insloop_core::Error::config(
-            "gravity",
-            format!("unknown gravity model '{g}' (allowed: helmert, somigliana)"),
-        ))),
-    }
-}
-
 /// Constants of an Earth model: a_m, f, e2, omega_ie_rad_s, gravity model name.
 #[pyfunction]
 fn earth_constants<'py>(py: Python<'py>, earth: &str) -> PyResult<Bound<'py, PyDict>> {
-    let e = parse_earth(earth)?;
+    let e = convert::earth(earth)?;
     let d = PyDict::new(py);
     d.set_item("name", e.kind.name())?;
     d.set_item("a_m", e.a_m)?;
@@ -66,39 +42,17 @@ fn earth_constants<'py>(py: Python<'py>, earth: &str) -> PyResult<Bound<'py, PyD
 /// Normal gravity magnitude (m/s²) at latitude `lat_rad` and height `alt_m`.
 #[pyfunction]
 fn gravity(earth: &str, lat_rad: f64, alt_m: f64) -> PyResult<f64> {
-    Ok(parse_earth(earth)?.gravity(lat_rad, alt_m))
+    Ok(convert::earth(earth)?.gravity(lat_rad, alt_m))
 }
 
 /// Radii of curvature (meridian ρ1, prime vertical ρ2), m.
 #[pyfunction]
 fn radii(earth: &str, lat_rad: f64) -> PyResult<(f64, f64)> {
-    Ok(parse_earth(earth)?.radii(lat_rad))
-}
-
-fn vec3_rows(name: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<V3>> {
-    let shape = a.shape();
-    if shape[1] != 3 {
-        return Err(bad_arg(format!(
-            "{name}: expected shape (N, 3), got ({}, {})",
-            shape[0], shape[1]
-        )));
-    }
-    let v = a.as_array();
-    Ok(v.rows()
-        .into_iter()
-        .map(|r| V3::new(r[0], r[1], r[2]))
-        .collect())
+    Ok(convert::earth(earth)?.radii(lat_rad))
 }
 
 fn arr1<'py>(py: Python<'py>, v: Vec<f64>) -> Bound<'py, PyArray1<f64>> {
     PyArray1::from_vec(py, v)
-}
-
-fn arr_n3<'py>(py: Python<'py>, v: &[V3]) -> PyResult<Bound<'py, PyAny>> {
-    let flat: Vec<f64> = v.iter().flat_map(|x| [x.x, x.y, x.z]).collect();
-    Ok(PyArray1::from_vec(py, flat)
-        .reshape([v.len(), 3])?
-        .into_any())
 }
 
 fn states_to_dict<'py>(
@@ -123,8 +77,8 @@ fn states_to_dict<'py>(
     d.set_item("lat_rad", arr1(py, lat))?;
     d.set_item("lon_rad", arr1(py, lon))?;
     d.set_item("alt_m", arr1(py, alt))?;
-    d.set_item("v_n_m_s", arr_n3(py, &v)?)?;
-    d.set_item("euler_rad", arr_n3(py, &eul)?)?;
+    d.set_item("v_n_m_s", convert::v3_array(py, &v)?)?;
+    d.set_item("euler_rad", convert::v3_array(py, &eul)?)?;
     Ok(())
 }
 
@@ -144,7 +98,7 @@ fn generate_trajectory<'py>(
     spec_format: &str,
     source: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let e = parse_earth(earth)?;
+    let e = convert::earth(earth)?;
     let spec = match spec_format {
         "toml" => TrajectorySpec::from_toml_named(spec, source).map_err(to_py)?,
         "json" => serde_json::from_str::<TrajectorySpec>(spec)
@@ -162,10 +116,10 @@ fn generate_trajectory<'py>(
     let d = PyDict::new(py);
     d.set_item("t_s", arr1(py, data.t_s.clone()))?;
     states_to_dict(py, &d, &data.truth)?;
-    d.set_item("omega_ib_b_rad_s", arr_n3(py, &data.omega_ib_b)?)?;
-    d.set_item("f_b_m_s2", arr_n3(py, &data.f_b)?)?;
-    d.set_item("dtheta_b_rad", arr_n3(py, &data.dtheta_b)?)?;
-    d.set_item("dv_b_m_s", arr_n3(py, &data.dv_b)?)?;
+    d.set_item("omega_ib_b_rad_s", convert::v3_array(py, &data.omega_ib_b)?)?;
+    d.set_item("f_b_m_s2", convert::v3_array(py, &data.f_b)?)?;
+    d.set_item("dtheta_b_rad", convert::v3_array(py, &data.dtheta_b)?)?;
+    d.set_item("dv_b_m_s", convert::v3_array(py, &data.dv_b)?)?;
     Ok(d)
 }
 
@@ -202,7 +156,7 @@ fn run_ins<'py>(
     vref_v_up_m_s: Option<PyReadonlyArray1<'py, f64>>,
     every: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let e = parse_earth(earth)?;
+    let e = convert::earth(earth)?;
     let opt = ReplayOptions {
         algorithm: Algorithm::parse(algorithm).map_err(to_py)?,
         vertical: VerticalChannel::parse(vertical).map_err(to_py)?,
@@ -218,8 +172,8 @@ fn run_ins<'py>(
             )))
         }
     };
-    let a = vec3_rows(names[0], &a)?;
-    let b = vec3_rows(names[1], &b)?;
+    let a = convert::rows_v3(names[0], &a)?;
+    let b = convert::rows_v3(names[1], &b)?;
     let vref = match (vref_alt_m, vref_v_up_m_s) {
         (Some(h), Some(v)) => {
             let h = h.as_array();
@@ -278,7 +232,7 @@ fn nav_errors<'py>(
     truth: PyReadonlyArray2<'py, f64>,
     earth: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let e = parse_earth(earth)?;
+    let e = convert::earth(earth)?;
     let (si, st) = (ins.shape(), truth.shape());
     if si[1] != 9 || st != si {
         return Err(bad_arg(format!(
@@ -319,7 +273,7 @@ fn ideal_imu_batch<'py>(
     use insloop_core::trajectory::{
         ideal_imu, velocity_from_geodetic, GeodeticMotion, KinematicPoint,
     };
-    let e = parse_earth(earth)?;
+    let e = convert::earth(earth)?;
     let (sg, se) = (geo.shape(), euler.shape());
     if sg[1] != 8 || se[1] != 6 || sg[0] != se[0] {
         return Err(bad_arg(format!(
@@ -360,5 +314,9 @@ fn ideal_imu_batch<'py>(
         f.push(fi);
         v.push(v_n);
     }
-    Ok((arr_n3(py, &w)?, arr_n3(py, &f)?, arr_n3(py, &v)?))
+    Ok((
+        convert::v3_array(py, &w)?,
+        convert::v3_array(py, &f)?,
+        convert::v3_array(py, &v)?,
+    ))
 }

@@ -9,6 +9,7 @@ use pyo3::types::PyDict;
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(scenario_resolve, m)?)?;
     m.add_function(wrap_pyfunction!(scenario_run, m)?)?;
+    m.add_function(wrap_pyfunction!(scenario_json_schema, m)?)?;
     m.add("SIM_CHANNELS", insloop_core::sim::CHANNELS.to_vec())?;
     Ok(())
 }
@@ -21,6 +22,13 @@ fn scenario_resolve(text: &str, source: &str) -> PyResult<String> {
     let sc = Scenario::from_toml(text, source).map_err(to_py)?;
     let t = sc.to_toml().map_err(to_py)?;
     toml::to_string(&t).map_err(|e| to_py(insloop_core::Error::config(source, e.to_string())))
+}
+
+/// The JSON Schema of scenario files (derived from the core's serde types),
+/// as JSON text.
+#[pyfunction]
+fn scenario_json_schema() -> String {
+    insloop_core::sim::schema::scenario_json_schema().to_string()
 }
 
 /// Run run `run` of a scenario (TOML text). Returns {"t_s": array,

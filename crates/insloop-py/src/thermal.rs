@@ -3,6 +3,7 @@
 //! as dicts (converted to TOML values, so the Rust serde schema — unknown keys
 //! refused, key paths in errors — is the single source of truth).
 
+use crate::convert::{py_to_toml, ser_to_py};
 use crate::errors::{bad_arg, to_py};
 use insloop_core::attitude::V3;
 use insloop_core::scenario::from_toml_value;
@@ -13,87 +14,7 @@ use insloop_core::thermal::{
 use numpy::ndarray::Array2;
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
-
-/// A Python value (dict/list/tuple/number/bool/str, numpy arrays via tolist)
-/// as a TOML value; `path` names the key in errors.
-fn to_toml(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
-    if obj.is_instance_of::<PyBool>() {
-        return Ok(toml::Value::Boolean(obj.extract()?));
-    }
-    if obj.is_instance_of::<PyInt>() {
-        return Ok(toml::Value::Integer(obj.extract()?));
-    }
-    if obj.is_instance_of::<PyFloat>() {
-        return Ok(toml::Value::Float(obj.extract()?));
-    }
-    if obj.is_instance_of::<PyString>() {
-        return Ok(toml::Value::String(obj.extract()?));
-    }
-    if let Ok(d) = obj.cast::<PyDict>() {
-        let mut t = toml::map::Map::new();
-        for (k, v) in d.iter() {
-            let key: String = k
-                .extract()
-                .map_err(|_| bad_arg(format!("{path}: dictionary keys must be strings")))?;
-            if v.is_none() {
-                continue;
-            }
-            let sub = if path.is_empty() {
-                key.clone()
-            } else {
-                format!("{path}.{key}")
-            };
-            t.insert(key, to_toml(&v, &sub)?);
-        }
-        return Ok(toml::Value::Table(t));
-    }
-    if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
-        let mut out = Vec::new();
-        for (i, v) in obj.try_iter()?.enumerate() {
-            out.push(to_toml(&v?, &format!("{path}[{i}]"))?);
-        }
-        return Ok(toml::Value::Array(out));
-    }
-    if obj.hasattr("tolist")? {
-        // numpy arrays and scalars
-        return to_toml(&obj.call_method0("tolist")?, path);
-    }
-    Err(bad_arg(format!(
-        "{path}: unsupported value of type {}",
-        obj.get_type().name()?
-    )))
-}
-
-/// A TOML value as Python objects.
-fn from_toml<'py>(py: Python<'py>, v: &toml::Value) -> PyResult<Bound<'py, PyAny>> {
-    Ok(match v {
-        toml::Value::String(s) => PyString::new(py, s).into_any(),
-        toml::Value::Integer(i) => i.into_pyobject(py)?.into_any(),
-        toml::Value::Float(f) => PyFloat::new(py, *f).into_any(),
-        toml::Value::Boolean(b) => PyBool::new(py, *b).to_owned().into_any(),
-        toml::Value::Array(a) => {
-            let l = PyList::empty(py);
-            for x in a {
-                l.append(from_toml(py, x)?)?;
-            }
-            l.into_any()
-        }
-        toml::Value::Table(t) => {
-            let d = PyDict::new(py);
-            for (k, x) in t {
-                d.set_item(k, from_toml(py, x)?)?;
-            }
-            d.into_any()
-        }
-        toml::Value::Datetime(d) => PyString::new(py, &d.to_string()).into_any(),
-    })
-}
-
-fn ser_to_py<'py, T: serde::Serialize>(py: Python<'py>, x: &T) -> PyResult<Bound<'py, PyAny>> {
-    let v = toml::Value::try_from(x).map_err(|e| bad_arg(format!("serialisation failed: {e}")))?;
-    from_toml(py, &v)
-}
+use pyo3::types::{PyDict, PyString};
 
 /// `thermal` argument: None → thesis preset, a str → that preset, a dict → a config.
 fn thermal_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<ThermalConfig> {
@@ -103,7 +24,9 @@ fn thermal_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<ThermalConfig> {
         Some(o) if o.is_instance_of::<PyString>() => {
             ThermalConfig::preset(&o.extract::<String>()?).map_err(to_py)
         }
-        Some(o) => ThermalConfig::from_toml_value(to_toml(o, "thermal")?, "thermal").map_err(to_py),
+        Some(o) => {
+            ThermalConfig::from_toml_value(py_to_toml("thermal", o)?, "thermal").map_err(to_py)
+        }
     }
 }
 
@@ -113,7 +36,7 @@ fn chamber_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<ChamberConfig> {
         Some(o) if o.is_none() => Ok(ChamberConfig::default()),
         Some(o) => {
             let c: ChamberConfig =
-                from_toml_value(to_toml(o, "chamber")?, "chamber").map_err(to_py)?;
+                from_toml_value(py_to_toml("chamber", o)?, "chamber").map_err(to_py)?;
             c.validate("chamber").map_err(to_py)?;
             Ok(c)
         }
@@ -121,7 +44,8 @@ fn chamber_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<ChamberConfig> {
 }
 
 fn table_arg(obj: &Bound<'_, PyAny>) -> PyResult<CompensationTable> {
-    let t: CompensationTable = from_toml_value(to_toml(obj, "table")?, "table").map_err(to_py)?;
+    let t: CompensationTable =
+        from_toml_value(py_to_toml("table", obj)?, "table").map_err(to_py)?;
     t.validate("table").map_err(to_py)?;
     Ok(t)
 }

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from .. import trajectories
+from .. import _core, trajectories
 from ..trajectory import generate
 
 
@@ -17,7 +17,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--rate-hz", type=float, default=100.0)
     p.add_argument("--kind", default="increments", choices=["increments", "rates"])
     p.add_argument("--format", default="csv", choices=["csv", "npz", "parquet"])
-    p.add_argument("--earth", default="krasovsky", choices=["krasovsky", "wgs84", "pz90"])
+    p.add_argument("--earth", default="krasovsky", choices=_core.ELLIPSOIDS)
     p.set_defaults(func=main)
 
 

@@ -398,6 +398,11 @@ impl Dryden {
         self.sample()
     }
 
+    /// `n` steps at constant height and airspeed (a test signal for spectra).
+    pub fn series(&mut self, n: usize, agl_m: f64, airspeed_m_s: f64) -> Vec<TurbulenceSample> {
+        (0..n).map(|_| self.step(agl_m, airspeed_m_s)).collect()
+    }
+
     /// Current gusts without advancing.
     #[inline]
     pub fn sample(&self) -> TurbulenceSample {

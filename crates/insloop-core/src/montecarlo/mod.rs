@@ -1,4 +1,4 @@
-//! Monte Carlo over seeded runs with streaming statistics (issue 7).
+//! Monte Carlo over seeded runs with streaming statistics.
 //!
 //! A per-run function `f(run) -> Result<RunOutput>` is evaluated for run
 //! indices in a range, in parallel (rayon, a pool of `threads` threads).

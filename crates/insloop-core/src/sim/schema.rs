@@ -57,7 +57,23 @@ pub(crate) fn flight_section(g: &mut SchemaGenerator) -> Schema {
     s
 }
 
-fn with_preset(mut s: Schema, presets: &[&str], default: &str) -> Schema {
+/// Remove every `default`: in a preset section the preset supplies the values,
+/// not the struct's `Default`.
+fn drop_defaults(v: &mut Value) {
+    match v {
+        Value::Object(m) => {
+            m.remove("default");
+            m.values_mut().for_each(drop_defaults);
+        }
+        Value::Array(a) => a.iter_mut().for_each(drop_defaults),
+        _ => {}
+    }
+}
+
+fn with_preset(s: Schema, presets: &[&str], default: &str) -> Schema {
+    let mut v = s.to_value();
+    drop_defaults(&mut v);
+    let mut s = Schema::try_from(v).expect("an object schema stays one");
     if let Some(Value::Object(p)) = s.get_mut("properties") {
         p.insert(
             "preset".into(),
@@ -69,8 +85,6 @@ fn with_preset(mut s: Schema, presets: &[&str], default: &str) -> Schema {
             }),
         );
     }
-    // Overrides only: the preset supplies every value.
-    s.remove("default");
     s
 }
 
@@ -140,7 +154,11 @@ fn drop_null(v: &mut Value) {
 
 /// The JSON Schema (draft 2020-12) of a scenario file.
 pub fn scenario_json_schema() -> Value {
-    let g = SchemaSettings::draft2020_12().into_generator();
+    // Inlined (no `$ref`s): one self-contained object per section, readable
+    // as it stands.
+    let g = SchemaSettings::draft2020_12()
+        .with(|s| s.inline_subschemas = true)
+        .into_generator();
     let mut v = g.into_root_schema_for::<ScenarioFile>().to_value();
     drop_null(&mut v);
     let root = v.as_object_mut().expect("the root schema is an object");
@@ -179,8 +197,12 @@ mod tests {
         }
         assert!(p["flight"]["properties"].get("turbulence").is_some());
         assert_eq!(p["imu"]["properties"]["preset"]["enum"][0], "ideal");
-        let comp = &s["$defs"]["CompensationConfig"]["properties"];
-        assert!(comp.get("table").is_some());
+        assert_eq!(p["imu"]["properties"]["preset"]["default"], "ideal");
+        assert!(p["imu"]["properties"]["gyro"]["properties"]["arw_deg_rt_h"]
+            .get("default")
+            .is_none());
+        assert!(p["compensation"]["properties"].get("table").is_some());
+        assert!(s.get("$defs").is_none());
         assert!(!s.to_string().contains("\"null\""));
     }
 }

@@ -1,0 +1,44 @@
+"""Every sub-command of the CLI is wired: one that fails to import is a bug
+the CLI reports (naming it, exit code ≠ 0), never a command silently missing."""
+
+from __future__ import annotations
+
+import importlib
+import subprocess
+import sys
+
+import pytest
+
+from insloop import cli
+
+
+def test_every_command_is_registered() -> None:
+    parser = cli.build_parser()
+    sub = next(a for a in parser._actions if a.dest == "command")
+    assert list(sub.choices) == cli.COMMANDS
+
+
+def test_a_broken_command_module_is_reported(monkeypatch) -> None:
+    real = importlib.import_module
+
+    def broken(name: str, package: str | None = None):
+        if name == ".commands.allan":
+            raise ModuleNotFoundError("No module named 'scipy_missing'", name="scipy_missing")
+        return real(name, package)
+
+    monkeypatch.setattr(cli.importlib, "import_module", broken)
+    with pytest.raises(ImportError, match="command 'allan' failed to import"):
+        cli.main(["scenarios"])
+
+
+def test_a_missing_command_module_fails_the_cli() -> None:
+    # A command module that cannot be found (here: blocked in sys.modules) used
+    # to be skipped as "not built yet"; now the CLI stops and names it.
+    code = (
+        "import sys; sys.modules['insloop.commands.allan'] = None\n"
+        "from insloop.cli import main\n"
+        "sys.exit(main(['scenarios']))\n"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode != 0
+    assert "command 'allan' failed to import" in r.stderr, r.stderr
