@@ -392,4 +392,32 @@ mod tests {
         assert!((wrap_pi(3.0 * std::f64::consts::PI) - std::f64::consts::PI).abs() < 1e-12);
         assert!((wrap_pi(-0.5) + 0.5).abs() < 1e-15);
     }
+
+    #[test]
+    fn names_parse_in_one_place() {
+        for name in EllipsoidKind::NAMES {
+            let k: EllipsoidKind = name.parse().unwrap();
+            assert_eq!(k.name(), name);
+        }
+        assert_eq!("WGS-84".parse::<EllipsoidKind>(), Ok(EllipsoidKind::Wgs84));
+        let e = "mars".parse::<EllipsoidKind>().unwrap_err().to_string();
+        assert!(
+            e.contains("earth") && e.contains("krasovsky, wgs84, pz90"),
+            "{e}"
+        );
+        let w = Earth::by_name("wgs84/helmert").unwrap();
+        assert_eq!(
+            (w.kind, w.gravity),
+            (EllipsoidKind::Wgs84, GravityModel::Helmert)
+        );
+        assert_eq!(
+            Earth::by_name("pz90").unwrap().gravity,
+            GravityModel::Somigliana
+        );
+        let e = Earth::by_name("wgs84/newton").unwrap_err().to_string();
+        assert!(
+            e.contains("gravity") && e.contains("helmert, somigliana"),
+            "{e}"
+        );
+    }
 }
