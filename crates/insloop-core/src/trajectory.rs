@@ -579,6 +579,31 @@ pub fn velocity_from_geodetic(earth: &Earth, m: &GeodeticMotion) -> (V3, V3) {
     (v, a)
 }
 
+/// The ideal IMU at one instant of a trajectory given by its geodetic motion
+/// and Euler angles (heading, pitch, roll) with their time derivatives — the
+/// form of a trajectory sampled as arrays: returns (ω_ib^b, f_b, v_n). The
+/// longitude does not enter (the Earth is symmetric about its axis).
+pub fn ideal_imu_from_geodetic(
+    earth: &Earth,
+    m: &GeodeticMotion,
+    euler: &Euler,
+    euler_rates: [f64; 3],
+) -> (V3, V3, V3) {
+    let (v_n, a_n) = velocity_from_geodetic(earth, m);
+    let [h_dot, p_dot, r_dot] = euler_rates;
+    let p = KinematicPoint {
+        lat: m.lat,
+        lon: 0.0,
+        alt_m: m.alt_m,
+        v_n,
+        a_n,
+        c_nb: c_nb_from_euler(euler),
+        omega_nb_b: omega_nb_b_from_euler_rates(euler, h_dot, p_dot, r_dot),
+    };
+    let (w, f) = ideal_imu(earth, &p);
+    (w, f, v_n)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -269,10 +269,7 @@ fn ideal_imu_batch<'py>(
     euler: PyReadonlyArray2<'py, f64>,
     earth: &str,
 ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>)> {
-    use insloop_core::attitude::omega_nb_b_from_euler_rates;
-    use insloop_core::trajectory::{
-        ideal_imu, velocity_from_geodetic, GeodeticMotion, KinematicPoint,
-    };
+    use insloop_core::trajectory::{ideal_imu_from_geodetic, GeodeticMotion};
     let e = convert::earth(earth)?;
     let (sg, se) = (geo.shape(), euler.shape());
     if sg[1] != 8 || se[1] != 6 || sg[0] != se[0] {
@@ -298,21 +295,11 @@ fn ideal_imu_batch<'py>(
             alt_dot: r[6],
             alt_ddot: r[7],
         };
-        let (v_n, a_n) = velocity_from_geodetic(&e, &m);
         let ang = Euler::new(q[0], q[1], q[2]);
-        let p = KinematicPoint {
-            lat: m.lat,
-            lon: 0.0,
-            alt_m: m.alt_m,
-            v_n,
-            a_n,
-            c_nb: c_nb_from_euler(&ang),
-            omega_nb_b: omega_nb_b_from_euler_rates(&ang, q[3], q[4], q[5]),
-        };
-        let (wi, fi) = ideal_imu(&e, &p);
+        let (wi, fi, vi) = ideal_imu_from_geodetic(&e, &m, &ang, [q[3], q[4], q[5]]);
         w.push(wi);
         f.push(fi);
-        v.push(v_n);
+        v.push(vi);
     }
     Ok((
         convert::v3_array(py, &w)?,
