@@ -3,6 +3,7 @@
 use pyo3::prelude::*;
 
 mod compensate;
+mod convert;
 mod errors;
 mod flight;
 mod imu;

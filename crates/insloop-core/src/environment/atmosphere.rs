@@ -144,7 +144,7 @@ fn layer_at(h: f64) -> &'static Layer {
 }
 
 /// Atmosphere configuration (scenario key `atmosphere`).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct AtmosphereConfig {
     /// Offset of the temperature from the standard day, K (ISA + ΔT).

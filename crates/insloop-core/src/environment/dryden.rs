@@ -54,7 +54,9 @@ pub const KT: f64 = 1852.0 / 3600.0;
 const RETUNE_STEPS: u32 = 100;
 
 /// Turbulence severity (MIL-F-8785C fig. 11 W20 levels).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum Severity {
     #[default]
@@ -86,7 +88,7 @@ impl Severity {
 }
 
 /// Turbulence configuration (scenario key `turbulence`).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct TurbulenceConfig {
     pub severity: Severity,
@@ -504,6 +506,11 @@ impl Dryden {
             self.p.step(&mut self.rng_p);
         }
         self.sample()
+    }
+
+    /// `n` steps at constant height and airspeed (a test signal for spectra).
+    pub fn series(&mut self, n: usize, agl_m: f64, airspeed_m_s: f64) -> Vec<TurbulenceSample> {
+        (0..n).map(|_| self.step(agl_m, airspeed_m_s)).collect()
     }
 
     /// Current gusts without advancing.

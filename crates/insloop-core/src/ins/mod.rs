@@ -24,7 +24,7 @@ use crate::nav::NavState;
 use serde::{Deserialize, Serialize};
 
 /// Mechanisation algorithm.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum Algorithm {
     Seed,
@@ -68,7 +68,7 @@ pub enum SampleForm {
 }
 
 /// Vertical-channel mode.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum VerticalChannel {
     /// Free inertial integration (unstable, time constant √(R/2g)).

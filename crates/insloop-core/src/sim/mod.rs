@@ -7,6 +7,7 @@ pub mod dispersion;
 pub mod engine;
 pub mod output;
 pub mod scenario;
+pub mod schema;
 pub mod stats;
 
 pub use channels::{Channel, Group, Row, CHANNELS};

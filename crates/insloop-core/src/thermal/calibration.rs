@@ -36,7 +36,7 @@ pub fn calibrate_with(
 }
 
 /// Where the compensation table comes from.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum CompensationSource {
     /// Run the simulated thermal chamber on this IMU (the realistic case).
@@ -49,7 +49,7 @@ pub enum CompensationSource {
 }
 
 /// The scenario switch and the table's origin.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct CompensationConfig {
     /// The one switch of the thesis experiment: compensation on or off.

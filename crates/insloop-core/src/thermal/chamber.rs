@@ -42,7 +42,7 @@ use serde::{Deserialize, Serialize, Serializer};
 use std::ops::Deref;
 
 /// Temperature profile of the chamber.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum ChamberProfile {
     /// Hold each set-point for a dwell, then record every position.
@@ -63,7 +63,7 @@ impl ChamberProfile {
 }
 
 /// The chamber run and the fit.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct ChamberConfig {
     pub profile: ChamberProfile,

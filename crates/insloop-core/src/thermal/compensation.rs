@@ -23,7 +23,7 @@ use serde::{Deserialize, Serialize};
 /// [c0, c1, c2, c3] in ascending powers of x = T_meas − t_ref_c (terms above
 /// `order` are zero). Units: c_k of a bias in (m/s² or rad/s)/°C^k, of a scale
 /// factor in ppm/°C^k. The optional `*_sigma_*` arrays are the fit's 1σ.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CompensationTable {
     pub t_ref_c: f64,
