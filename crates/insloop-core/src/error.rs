@@ -28,6 +28,17 @@ impl Error {
             message: message.into(),
         }
     }
+    /// Put a configuration error's key under table `table` ("flight" turns
+    /// "initial.alt_m" into "flight.initial.alt_m").
+    pub fn under(self, table: &str) -> Self {
+        match self {
+            Self::Config { key, message } => Self::Config {
+                key: format!("{table}.{key}"),
+                message,
+            },
+            other => other,
+        }
+    }
     /// Prefix a configuration error's key with the file it came from.
     pub fn in_source(self, source: &str) -> Self {
         match self {

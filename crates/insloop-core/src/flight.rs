@@ -133,11 +133,14 @@ impl FlightConfig {
         if i.lat_deg.is_nan() || i.lat_deg.abs() >= 89.0 {
             return Err(Error::config("initial.lat_deg", "must be within ±89°"));
         }
-        if !i.lon_deg.is_finite() || !i.heading_deg.is_finite() {
+        if !(i.lon_deg.abs() <= 180.0) {
             return Err(Error::config(
-                "initial",
-                "lon_deg and heading_deg must be finite",
+                "initial.lon_deg",
+                format!("{} must be within ±180° (it is not wrapped)", i.lon_deg),
             ));
+        }
+        if !i.heading_deg.is_finite() {
+            return Err(Error::config("initial.heading_deg", "must be finite"));
         }
         if !(i.alt_m > self.ground_alt_m && i.alt_m < 11_000.0) {
             return Err(Error::config(
@@ -164,6 +167,17 @@ impl FlightConfig {
         self.environment().validate()?;
         self.autopilot.validate("autopilot")?;
         self.mission.validate("mission")?;
+        for (k, w) in self.mission.waypoints.iter().enumerate() {
+            if w.alt_m <= self.ground_alt_m {
+                return Err(Error::config(
+                    format!("mission.waypoints[{k}].alt_m"),
+                    format!(
+                        "{} m is at or below the ground (ground_alt_m = {} m)",
+                        w.alt_m, self.ground_alt_m
+                    ),
+                ));
+            }
+        }
         self.air_data.validate("air_data")?;
         Ok(())
     }
@@ -258,6 +272,32 @@ impl Flight {
             cfg.run,
         )?;
         let rho = env.isa.density(i.alt_m);
+        // Below the stall speed no trim exists; say so instead of "trim did
+        // not converge" or a stall a second into the run.
+        let v_stall = |rho: f64| airframe.stall_speed_m_s(rho);
+        if i.airspeed_m_s < v_stall(rho) {
+            return Err(Error::config(
+                "initial.airspeed_m_s",
+                format!(
+                    "{} m/s is below the airframe's stall speed {:.1} m/s at {} m",
+                    i.airspeed_m_s,
+                    v_stall(rho),
+                    i.alt_m
+                ),
+            ));
+        }
+        for (k, w) in cfg.mission.waypoints.iter().enumerate() {
+            let vs = v_stall(env.isa.density(w.alt_m));
+            if w.airspeed_m_s < vs {
+                return Err(Error::config(
+                    format!("mission.waypoints[{k}].airspeed_m_s"),
+                    format!(
+                        "{} m/s is below the airframe's stall speed {vs:.1} m/s at {} m",
+                        w.airspeed_m_s, w.alt_m
+                    ),
+                ));
+            }
+        }
         let lever = V3::from(cfg.imu_lever_arm_m);
         let body = crate::aircraft::RigidBody::new(airframe.clone(), earth, lever);
         let tr = trim(

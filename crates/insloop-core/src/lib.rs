@@ -17,6 +17,7 @@ pub mod error;
 pub mod flight;
 pub mod imu;
 pub mod ins;
+pub mod interrupt;
 pub mod montecarlo;
 pub mod rng;
 pub mod scenario;

@@ -135,13 +135,29 @@ fn turns_respect_the_roll_limit() {
 
 #[test]
 fn ground_impact_and_stall_are_results() {
-    // A waypoint below the terrain: the aircraft flies into the ground.
+    // A waypoint below the terrain is refused, naming it.
     let mut cfg = FlightConfig {
         ground_alt_m: 150.0,
         ..Default::default()
     };
     cfg.mission.waypoints = vec![Waypoint::ne(3000.0, 0.0, 100.0, 25.0)];
+    let e = Flight::new(&cfg).unwrap_err().to_string();
+    assert!(e.starts_with("mission.waypoints[0].alt_m"), "{e}");
+    // Thrown at the ground (2 m above it, 30 m/s down): the aircraft
+    // cannot pull up in time and hits it.
+    cfg.mission.waypoints = vec![Waypoint::ne(3000.0, 0.0, 300.0, 25.0)];
     let mut f = Flight::new(&cfg).unwrap();
+    let s = f.aircraft.state;
+    let c_nb = s.c_nb();
+    let v = s.v_n + insloop_core::attitude::V3::new(0.0, 0.0, -30.0);
+    f.aircraft.state = insloop_core::aircraft::RigidBodyState::new(
+        s.lat,
+        s.lon,
+        cfg.ground_alt_m + 2.0,
+        v,
+        &c_nb,
+        s.omega_ib_b,
+    );
     let mut st = FlightStatus::Ok;
     for _ in 0..20_000 {
         st = f.step();
@@ -150,7 +166,7 @@ fn ground_impact_and_stall_are_results() {
         }
     }
     match st {
-        FlightStatus::GroundImpact { t_s } => assert!(t_s > 5.0 && t_s < 120.0, "{t_s}"),
+        FlightStatus::GroundImpact { t_s } => assert!(t_s > 0.0 && t_s < 5.0, "{t_s}"),
         other => panic!("expected ground impact, got {other:?}"),
     }
     // Stepping after the end keeps the status and the time.
@@ -158,22 +174,23 @@ fn ground_impact_and_stall_are_results() {
     assert_eq!(f.step(), st);
     assert_eq!(f.t_s(), t_end);
 
-    // An airspeed command far below the stall speed while holding height: the
-    // Aerosonde's elevator cannot reach the stall α (C_m0 + C_mα α + C_mδe δe = 0
-    // gives α ≈ 11° at full up-elevator, B&M data), so it mushes down: a result
-    // with a time, not a panic.
+    // An airspeed command below the stall speed is refused up front, naming
+    // the waypoint (Aerosonde: V_s = √(2·11·9.81/(1.19·0.55·(0.23 + 5.61·0.47)))
+    // ≈ 10.7 m/s at 300 m, B&M data).
     let mut cfg = FlightConfig::default();
-    cfg.autopilot.pitch_max_deg = 45.0;
     cfg.mission.waypoints = vec![Waypoint::ne(3000.0, 0.0, 300.0, 6.0)];
-    let mut f = Flight::new(&cfg).unwrap();
-    let mut st = FlightStatus::Ok;
-    for _ in 0..30_000 {
-        st = f.step();
-        if !st.is_ok() {
-            break;
-        }
-    }
-    assert!(!st.is_ok() && st.t_s().unwrap() > 10.0, "{st:?}");
+    let err = Flight::new(&cfg).unwrap_err().to_string();
+    assert!(
+        err.contains("mission.waypoints[0].airspeed_m_s") && err.contains("stall speed 10.7"),
+        "{err}"
+    );
+    cfg.mission.waypoints = vec![Waypoint::ne(3000.0, 0.0, 300.0, 25.0)];
+    cfg.initial.airspeed_m_s = 9.0;
+    let err = Flight::new(&cfg).unwrap_err().to_string();
+    assert!(
+        err.starts_with("initial.airspeed_m_s: 9 m/s is below"),
+        "{err}"
+    );
 
     // Thrown nose-up beyond the 75° attitude bound (velocity level, α = 80°):
     // the run ends as a loss of control (or stall) at once.

@@ -102,8 +102,10 @@ fn user_airframe_file_is_loaded_and_checked() {
     assert!(e.to_string().contains("oswald_e"), "{e}");
     std::fs::write(&path, text.replace("chord_m = 0.18994", "chord_m = -1.0")).unwrap();
     let e = Airframe::by_name_or_path(path.to_str().unwrap()).unwrap_err();
+    // The message names the file and the key inside it.
     assert!(
-        e.to_string().starts_with("airframe.geometry.chord_m"),
+        e.to_string()
+            .starts_with(&format!("airframe: {}: geometry.chord_m", path.display())),
         "{e}"
     );
     let e = Airframe::by_name_or_path("/nonexistent/x.toml").unwrap_err();

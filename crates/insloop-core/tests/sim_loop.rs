@@ -118,8 +118,12 @@ fn bad_scenarios_name_the_key() {
 
 #[test]
 fn ground_impact_is_a_status_with_the_record_kept() {
-    // A waypoint below the ground: the autopilot flies into it.
-    let text = scenario("ideal", "truth", "").replace("alt_m = 320.0", "alt_m = -50.0");
+    // A downdraft stronger than the aircraft can climb (a waypoint below
+    // the ground is refused up front): it sinks into the ground.
+    let text = scenario("ideal", "truth", "").replace(
+        "[imu]",
+        "[flight]\nground_alt_m = 200.0\n[flight.wind]\nvertical_m_s = -12.0\n[imu]",
+    );
     let sc = Scenario::from_toml(&text, "t.toml").unwrap();
     let out = run(&sc, 0).unwrap();
     match out.status {

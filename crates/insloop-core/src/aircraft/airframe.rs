@@ -125,11 +125,37 @@ impl Airframe {
         Ok(a)
     }
 
-    /// Load a user file.
+    /// Load a user file; errors start with its path.
     pub fn from_file(path: &str) -> Result<Self> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| Error::config("airframe", format!("cannot read {path}: {e}")))?;
-        Self::from_toml_str(&text, "airframe")
+        // A syntax error quotes its line, not the file (toml's Display
+        // echoes the source around the error).
+        let a: Self = toml::from_str(&text).map_err(|e| {
+            let line = e
+                .span()
+                .map(|s| text[..s.start.min(text.len())].lines().count().max(1));
+            let at = line.map(|l| format!("line {l}: ")).unwrap_or_default();
+            Error::config("airframe", format!("{path}: {at}{}", e.message()))
+        })?;
+        a.validate("airframe").map_err(|e| match e {
+            Error::Config { key, message } => {
+                let key = key.strip_prefix("airframe.").unwrap_or(&key).to_string();
+                Error::config("airframe", format!("{path}: {key}: {message}"))
+            }
+            other => other,
+        })?;
+        Ok(a)
+    }
+
+    /// Stall speed at air density `rho` (kg/m³): level flight at the lift
+    /// coefficient of the stall cut-off α0, V_s = √(2 m g / (ρ S C_L(α0)))
+    /// with C_L(α0) = C_L0 + C_Lα α0 (B&M eq. 4.9, linear part).
+    pub fn stall_speed_m_s(&self, rho: f64) -> f64 {
+        let lo = &self.longitudinal;
+        let cl_max = lo.c_l_0 + lo.c_l_alpha * lo.stall_alpha0_rad;
+        let w = self.mass.mass_kg * crate::environment::atmosphere::G0;
+        (2.0 * w / (rho * self.geometry.wing_area_m2 * cl_max)).sqrt()
     }
 
     /// By built-in name or file path.

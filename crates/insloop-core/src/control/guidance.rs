@@ -110,6 +110,19 @@ impl MissionConfig {
             if ll && (w.lat_deg.is_none() || w.lon_deg.is_none()) {
                 return Err(Error::config(k, "lat_deg and lon_deg go together"));
             }
+            for (name, v) in [("north_m", w.north_m), ("east_m", w.east_m)] {
+                if v.is_some_and(|x| !x.is_finite()) {
+                    return Err(Error::config(format!("{k}.{name}"), "must be finite"));
+                }
+            }
+            if let Some(lon) = w.lon_deg {
+                if !(lon.abs() <= 180.0) {
+                    return Err(Error::config(
+                        format!("{k}.lon_deg"),
+                        format!("{lon} must be within ±180° (it is not wrapped)"),
+                    ));
+                }
+            }
             if let Some(lat) = w.lat_deg {
                 if lat.is_nan() || lat.abs() >= 89.0 {
                     return Err(Error::config(format!("{k}.lat_deg"), "must be within ±89°"));

@@ -592,6 +592,43 @@ impl Raw<'_> {
             &k(self.lsb[1].1),
         )?;
         let range = non_negative(scaled(self.range)?, &k(self.range.2))?;
+        // Values no sensor has (a bias of 1e18 mg) would end in a diverged
+        // run with no word why; refuse them here, naming the key. Bounds,
+        // orders above the worst consumer MEMS datasheets: 1 rad/s (≈ 2·10⁵
+        // °/h) for gyro error terms, 100 m/s² (≈ 10 g) for accelerometers.
+        let (limit, unit) = if self.g_sens.is_some() {
+            (1.0, "rad/s")
+        } else {
+            (100.0, "m/s²")
+        };
+        for (v, n) in [
+            (&bias, self.bias.2),
+            (&turn_on_sigma, self.turn_on.2),
+            (&white_density, self.white[0].2),
+            (&bias_instability, self.bi.2),
+            (&gm_sigma, self.gm.2),
+            (&random_walk, self.rw.2),
+        ] {
+            if let Some(x) = v.iter().find(|x| !(x.abs() <= limit)) {
+                return Err(Error::config(
+                    k(n),
+                    format!(
+                        "beyond any real sensor: {x:.3e} {unit} (per √Hz or √s for noise terms) > {limit} {unit}"
+                    ),
+                ));
+            }
+        }
+        if let Some(x) = self
+            .scale
+            .get::<3>(&k("scale_factor_ppm"))?
+            .iter()
+            .find(|x| !(x.abs() < 1e6))
+        {
+            return Err(Error::config(
+                k("scale_factor_ppm"),
+                format!("{x} ppm: a scale error of 100 % or more is not a sensor"),
+            ));
+        }
         Ok(TriadParams {
             bias,
             turn_on_sigma,

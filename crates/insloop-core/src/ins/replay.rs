@@ -58,6 +58,8 @@ pub struct ReplayOutput {
     /// `Some((t_s, reason))`: stepping stopped at t_s; the states up to the
     /// last finite one are kept.
     pub diverged: Option<(f64, String)>,
+    /// Stopped on request (Ctrl-C) after the row at this time.
+    pub interrupted: Option<f64>,
 }
 
 /// A state no navigation solution can be in: not finite, or running away.
@@ -150,6 +152,7 @@ pub fn replay(
         t_s: Vec::with_capacity(cap),
         states: Vec::with_capacity(cap),
         diverged: None,
+        interrupted: None,
     };
     out.t_s.push(t_init);
     out.states.push(init);
@@ -174,6 +177,10 @@ pub fn replay(
         if step % opt.every == 0 || k + 1 == n {
             out.t_s.push(t_s[k]);
             out.states.push(*ins.state());
+        }
+        if step % crate::interrupt::CHECK_EVERY == 0 && crate::interrupt::requested() {
+            out.interrupted = Some(t_s[k]);
+            return Ok(out);
         }
     }
     Ok(out)

@@ -257,6 +257,10 @@ impl StationaryBias {
                 });
                 return Ok(out);
             }
+            if k as usize % crate::interrupt::CHECK_EVERY == 0 && crate::interrupt::requested() {
+                out.status = Some(RunStatus::Interrupted { t_s: t });
+                return Ok(out);
+            }
             if k % self.every == 0 {
                 if let Some(why) = runaway(ins.state()) {
                     out.status = Some(RunStatus::Diverged {

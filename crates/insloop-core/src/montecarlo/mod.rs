@@ -156,7 +156,9 @@ where
     }
     /// One run: its moments leaf (empty if it failed or was skipped).
     fn leaf(&self, run: u64) -> Moments {
-        if self.ctl.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+        if crate::interrupt::requested()
+            || self.ctl.cancel.is_some_and(|c| c.load(Ordering::Relaxed))
+        {
             self.cancelled.store(true, Ordering::Relaxed);
             return Moments::default();
         }
@@ -171,6 +173,11 @@ where
                 Moments::default()
             }
             Ok(Ok(out)) => match out.status.as_ref().unwrap_or(&RunStatus::Ok) {
+                // A run cut short by Ctrl-C is not a failure: the batch is dropped.
+                RunStatus::Interrupted { .. } => {
+                    self.cancelled.store(true, Ordering::Relaxed);
+                    Moments::default()
+                }
                 s if !s.is_ok() => {
                     self.fail(run, s.name(), s.describe());
                     Moments::default()

@@ -123,7 +123,7 @@ impl Sim {
     /// Build run `run` of `scenario` (random streams keyed by (seed, run, name)).
     pub fn new(scenario: &Scenario, run: u64) -> Result<Self> {
         let sc = with_run(scenario, run)?;
-        let flight = Flight::new(&sc.flight)?;
+        let flight = Flight::new(&sc.flight).map_err(|e| e.under("flight"))?;
         let earth = flight.earth;
         let dt = sc.flight.dt_s;
         let imu = Imu::new(&sc.imu, sc.rates.imu_hz, sc.seed, run)?;
@@ -201,6 +201,12 @@ impl Sim {
             };
             if k % self.every == 0 {
                 self.record(&mut row, &mut out);
+            }
+            if k % crate::interrupt::CHECK_EVERY == 0 && crate::interrupt::requested() {
+                out.status = Some(RunStatus::Interrupted {
+                    t_s: k as f64 * self.dt,
+                });
+                return out;
             }
         }
         out.status = Some(RunStatus::Ok);

@@ -15,6 +15,10 @@ pub enum RunStatus {
         t_s: f64,
         reason: String,
     },
+    /// Stopped on request (Ctrl-C, [`crate::interrupt`]) at `t_s`.
+    Interrupted {
+        t_s: f64,
+    },
 }
 
 impl RunStatus {
@@ -22,12 +26,13 @@ impl RunStatus {
         matches!(self, Self::Ok)
     }
     /// Short machine-readable name: "ok", "ground_impact", "stall",
-    /// "loss_of_control", "diverged".
+    /// "loss_of_control", "diverged", "interrupted".
     pub fn name(&self) -> &str {
         match self {
             Self::Ok => "ok",
             Self::FlightEnded { kind, .. } => kind,
             Self::Diverged { .. } => "diverged",
+            Self::Interrupted { .. } => "interrupted",
         }
     }
     pub fn describe(&self) -> String {
@@ -35,6 +40,7 @@ impl RunStatus {
             Self::Ok => "ok".into(),
             Self::FlightEnded { kind, t_s } => format!("{kind} at t = {t_s:.2} s"),
             Self::Diverged { t_s, reason } => format!("diverged at t = {t_s:.2} s: {reason}"),
+            Self::Interrupted { t_s } => format!("interrupted at t = {t_s:.2} s"),
         }
     }
 }

@@ -157,7 +157,19 @@ impl Scenario {
     /// error.
     pub fn from_toml(text: &str, source: &str) -> Result<Self> {
         let f: ScenarioFile = from_toml(text, source)?;
-        let sc = Self::build(f).map_err(|e| e.in_source(source))?;
+        let mut sc = Self::build(f).map_err(|e| e.in_source(source))?;
+        // An airframe file is found next to the scenario, and read now so
+        // its errors come before the run, with both file names.
+        let af = std::path::Path::new(&sc.flight.airframe);
+        if !sc.flight.airframe.eq_ignore_ascii_case("aerosonde") && af.is_relative() {
+            if let Some(dir) = std::path::Path::new(source).parent() {
+                if !dir.as_os_str().is_empty() && dir.join(af).exists() {
+                    sc.flight.airframe = dir.join(af).to_string_lossy().into_owned();
+                }
+            }
+        }
+        crate::aircraft::airframe::Airframe::by_name_or_path(&sc.flight.airframe)
+            .map_err(|e| e.under("flight").in_source(source))?;
         if !sc.dispersions.is_empty() {
             let resolved = sc.to_toml()?;
             super::dispersion::validate(&sc.dispersions, &resolved)
@@ -196,10 +208,11 @@ impl Scenario {
             ));
         }
         let r = f.rates;
-        if !(r.imu_hz.is_finite() && (1.0..=2000.0).contains(&r.imu_hz)) {
+        // The flight dynamics step (1 / imu_hz) is at most 50 ms.
+        if !(r.imu_hz.is_finite() && (20.0..=2000.0).contains(&r.imu_hz)) {
             return Err(Error::config(
                 "rates.imu_hz",
-                format!("{} must be in [1, 2000] Hz", r.imu_hz),
+                format!("{} must be in [20, 2000] Hz", r.imu_hz),
             ));
         }
         let every = r.imu_hz / r.output_hz;
@@ -239,7 +252,7 @@ impl Scenario {
         flight.control_divisor = r.control_divisor;
         flight.seed = f.seed;
         flight.run = 0;
-        flight.validate()?;
+        flight.validate().map_err(|e| e.under("flight"))?;
 
         let imu_preset = match f.imu.get("preset") {
             Some(toml::Value::String(s)) => s.clone(),
