@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -289,5 +290,8 @@ def plot(
     if title:
         ax.set_title(title)
     if path:
-        fig.savefig(path, dpi=120)
+        from .atomic import write_with
+
+        fmt = Path(path).suffix.lstrip(".").lower() or "png"
+        write_with(path, lambda tmp: fig.savefig(tmp, dpi=120, format=fmt))
     return fig

@@ -12,7 +12,9 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
+import warnings
 
 from .errors import InsloopError
 
@@ -52,7 +54,19 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _one_line_warnings() -> None:
+    """Warnings as one stderr line each ("insloop: warning: …"); numpy's
+    RuntimeWarnings (NaN statistics of a run cut short) are not for users."""
+
+    def show(message, category, filename, lineno, file=None, line=None) -> None:
+        print(f"insloop: warning: {message}", file=sys.stderr)
+
+    warnings.showwarning = show
+    warnings.simplefilter("ignore", RuntimeWarning)
+
+
 def main(argv: list[str] | None = None) -> int:
+    _one_line_warnings()
     parser = build_parser()
     argv = sys.argv[1:] if argv is None else list(argv)
     if not argv or argv[0].startswith("-") and argv[0] not in ("-h", "--help", "--version"):
@@ -67,10 +81,35 @@ def main(argv: list[str] | None = None) -> int:
     except FileNotFoundError as exc:
         print(f"insloop: error: file not found: {exc.filename or exc}", file=sys.stderr)
         return EXIT_USAGE
+    except BrokenPipeError:
+        # stdout closed by the reader (`| head`): not an error of ours.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_OK
+    except UnicodeDecodeError as exc:
+        print(f"insloop: error: a file is not UTF-8 text: {exc.reason}", file=sys.stderr)
+        return EXIT_USAGE
+    except OSError as exc:
+        # What the OS refused (a folder given as a file, a full disk, no
+        # permission): one line naming the path, never a traceback.
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"insloop: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return EXIT_USAGE
     except KeyboardInterrupt:
         print("insloop: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
 
 
+def entry() -> None:
+    """The console script: main(), and a prompt exit after Ctrl-C (the
+    interpreter's teardown of numpy, xarray and matplotlib takes over a
+    second; every file is closed and synced by then)."""
+    code = main()
+    if code == EXIT_INTERRUPTED:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    sys.exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()

@@ -154,6 +154,6 @@ def write_mc_report(ds: xr.Dataset, path: str | Path, title: str = "insloop Mont
         "table{border-collapse:collapse}td{border:1px solid #ccc;padding:.25rem .6rem}img{max-width:100%}</style></head>"
         f"<body><h1>{html.escape(title)}</h1><p>insloop {__version__}</p><table>{table}</table>{body}</body></html>"
     )
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(doc, encoding="utf-8")
-    return path
+    from .atomic import write_text
+
+    return write_text(path, doc)

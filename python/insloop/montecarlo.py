@@ -25,7 +25,9 @@ from __future__ import annotations
 import json
 import math
 import os
+import shutil
 import tomllib
+import warnings
 from collections import Counter
 from collections.abc import Callable, Iterable
 from pathlib import Path
@@ -35,9 +37,18 @@ import numpy as np
 import xarray as xr
 
 from . import _core
+from .atomic import write_bytes
+from .cf import to_netcdf
 from .errors import ConfigError, InputError
 from .names import VARIABLES
 from .scenario_merge import deep_merge
+from .sim import SEED_LIMIT, _as_int
+from .tables import read_text, to_toml_text
+
+# More worker threads than this many per core only add contention.
+MAX_THREADS_PER_CORE = 4
+# Seconds to wait for a Dask scheduler (INSLOOP_SCHEDULER_TIMEOUT_S).
+SCHEDULER_TIMEOUT_S = 10.0
 
 MANIFEST = "manifest.json"
 FORMAT = 1
@@ -76,7 +87,13 @@ def resolve(spec: str | os.PathLike, config: dict | None = None) -> tuple[str, d
     if path.suffix == ".toml" or path.exists():
         if not path.exists():
             raise FileNotFoundError(2, "no such file", str(path))
-        table = tomllib.loads(path.read_text())
+        text = read_text(path)
+        try:
+            table = tomllib.loads(text)
+        except tomllib.TOMLDecodeError:
+            # The same one-line message as `insloop run` gives for this file.
+            _core.scenario_resolve(text, str(path))
+            raise  # pragma: no cover - the core rejects what tomllib rejects
         if "schema_version" in table and "kind" not in table:
             # A scenario file: the closed loop is the run kind.
             return "scenario", deep_merge(table, dict(config or {}))
@@ -97,12 +114,7 @@ def resolve(spec: str | os.PathLike, config: dict | None = None) -> tuple[str, d
 
 
 def _atomic_write_bytes(path: Path, data: bytes) -> None:
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    with open(tmp, "wb") as f:
-        f.write(data)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    write_bytes(path, data)
 
 
 def _stats_name(start: int, stop: int) -> str:
@@ -202,7 +214,14 @@ def _dask_client(scheduler: Any):
 
         return client, close
     if isinstance(scheduler, str) and scheduler.startswith("tcp://"):
-        client = Client(scheduler)
+        timeout = float(os.environ.get("INSLOOP_SCHEDULER_TIMEOUT_S", SCHEDULER_TIMEOUT_S))
+        try:
+            client = Client(scheduler, timeout=timeout)
+        except (OSError, TimeoutError) as exc:
+            raise ConfigError(
+                f"scheduler: cannot reach {scheduler} within {timeout:g} s ({type(exc).__name__}); "
+                "is the Dask scheduler running? (time-out: INSLOOP_SCHEDULER_TIMEOUT_S)"
+            ) from None
         return client, client.close
     raise ConfigError(
         f"scheduler: expected None, 'local', 'tcp://HOST:PORT' or a dask Client, got {scheduler!r}"
@@ -240,14 +259,24 @@ def monte_carlo(
     threads, batch_size, scheduler or resume.
     """
     kind, config = resolve(kind, config)
-    runs, seed = int(runs), int(seed)
-    if runs < 1:
-        raise ConfigError(f"runs: must be >= 1, got {runs}")
-    if not 0 <= seed < 2**64:
-        raise ConfigError(f"seed: must be in 0..2^64-1, got {seed}")
-    batch_size = int(batch_size or 64)
-    if batch_size < 1:
-        raise ConfigError(f"batch_size: must be >= 1, got {batch_size}")
+    runs = _as_int("runs", runs, 1, 2**63)
+    # Seeds travel through TOML (signed 64-bit integers) to the closed loop.
+    seed = _as_int("seed", seed, 0, SEED_LIMIT)
+    batch_size = 64 if batch_size is None else _as_int("batch_size", batch_size, 1, 2**63)
+    if threads is not None:
+        threads = _as_int("threads", threads, 0, 2**31)
+        cap = MAX_THREADS_PER_CORE * (os.cpu_count() or 1)
+        if threads > cap:
+            warnings.warn(
+                f"threads: {threads} is more than {MAX_THREADS_PER_CORE}× the {os.cpu_count()} cores; using {cap}",
+                stacklevel=2,
+            )
+            threads = cap
+    if kind == "scenario":
+        # Every run reserves its record; refuse one that cannot fit.
+        from .sim import _validated, check_output_size
+
+        check_output_size(_validated("monte carlo", to_toml_text(config), "Monte Carlo scenario"))
     pcts = [float(p) for p in percentiles]
     if any(not 0 <= p <= 100 for p in pcts):
         raise ConfigError(f"percentiles: must be within 0..100, got {pcts}")
@@ -269,7 +298,7 @@ def monte_carlo(
         }
         _check_manifest(out, manifest)
         (out / "batches").mkdir(exist_ok=True)
-        for tmp in (out / "batches").glob(".*.tmp-*"):
+        for tmp in (out / "batches").glob(".*.tmp*"):
             tmp.unlink(missing_ok=True)  # a write cut by a kill
         for f in sorted((out / "batches").glob("stats-*.bin")):
             try:
@@ -282,6 +311,27 @@ def monte_carlo(
                     stored.append(ds.load())
 
     todo = _batches(acc.missing(), batch_size)
+    remaining_runs = sum(b - a for a, b in todo)
+    projected = [False]
+
+    def _warn_disk(target: Path, start: int, stop: int) -> None:
+        # After the first batch its files' size, times the runs left, is the
+        # disk the Monte Carlo will take; say so before the disk fills.
+        if projected[0]:
+            return
+        projected[0] = True
+        size = target.stat().st_size
+        runs_nc = target.with_name(_runs_name(start, stop))
+        if runs_nc.exists():
+            size += runs_nc.stat().st_size
+        need = size / max(1, stop - start) * (remaining_runs - (stop - start))
+        free = shutil.disk_usage(target.parent).free
+        if need > free:
+            warnings.warn(
+                f"{out}: the remaining batch files need about {need / 1e9:.3g} GB, "
+                f"the disk has {free / 1e9:.3g} GB free",
+                stacklevel=3,
+            )
     bar = None
     if progress is True:
         from tqdm.auto import tqdm
@@ -298,11 +348,10 @@ def monte_carlo(
             # Runs first, statistics last: a stats file means the batch is whole.
             if store_runs:
                 ds = _runs_dataset(runs_out or {"run": []}, start, stop)
-                target = out / "batches" / _runs_name(start, stop)
-                tmp = target.with_name(f".{target.name}.tmp-{os.getpid()}")
-                ds.to_netcdf(tmp)
-                os.replace(tmp, target)
-            _atomic_write_bytes(out / "batches" / _stats_name(start, stop), data)
+                to_netcdf(ds, out / "batches" / _runs_name(start, stop))
+            target = out / "batches" / _stats_name(start, stop)
+            _atomic_write_bytes(target, data)
+            _warn_disk(target, start, stop)
         acc.add(data)
         if store_runs:
             stored.append(_runs_dataset(runs_out or {"run": []}, start, stop))
@@ -356,10 +405,7 @@ def monte_carlo(
     res = acc.finish(pcts)
     ds = _dataset(res, kind, config, seed, pcts, percentile_bins, stored if store_runs else None)
     if out is not None:
-        target = out / "result.nc"
-        tmp = target.with_name(f".{target.name}.tmp-{os.getpid()}")
-        ds.to_netcdf(tmp)
-        os.replace(tmp, target)
+        to_netcdf(ds, out / "result.nc")
     return ds
 
 

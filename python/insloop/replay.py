@@ -10,7 +10,6 @@ mistakes get an :class:`~insloop.errors.InputError` naming the row/column.
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -169,6 +168,7 @@ def read_imu(imu: Any) -> ImuLog:
         raise InputError(
             f"{src}: columns {wanted[0]}..{wanted[2]}: median rate {wmed:.3g} rad/s; values in deg/s? rad/s expected"
         )
+    _check_gyro_units(src, f"{wanted[0]}..{wanted[2]}", w, f, float(t[-1] - t[0]), med)
     # Single impossible rows (a corrupted sample): beyond any IMU's range.
     # Per interval for increments: |Δθ| ≤ 1 rad keeps the rotation-vector
     # algorithm inside its domain; 100 rad/s and 2000 m/s² bound real sensors.
@@ -188,6 +188,55 @@ def read_imu(imu: Any) -> ImuLog:
             )
     ignored = sorted(names - {"t_s", *wanted})
     return ImuLog(t, kind, np.ascontiguousarray(a), np.ascontiguousarray(b), src, ignored)
+
+
+# Earth rotation rate, rad/s (IERS Conventions 2010, §1.2).
+OMEGA_E = 7.292115e-5
+DEG = np.pi / 180.0
+
+
+def _check_gyro_units(
+    src: str, cols: str, w: np.ndarray, f: np.ndarray, span_s: float, dt: float
+) -> None:
+    """Gyro rates in deg/s under rad/s names, which a median rate test misses
+    when the log turns gently. Three physical tests (README, "Replay"):
+
+    1. turns: a vehicle turning at rate ω with centripetal acceleration a_c
+       (from the accelerometers, a_c = sqrt(|f|² − g²) when |f| > 1.03 g) moves
+       at V = a_c / ω. A median V below 2 m/s that becomes 2–500 m/s with the
+       rates divided by 57.3 means the rates are in deg/s;
+    2. a static log (|f| steady within 0.05 m/s² over ≥ 10 s): a mean gyro
+       vector of 57.3 × the Earth rate (±20 %) is the Earth rate in deg/s;
+    3. the 99.9th percentile of |ω| above 10 rad/s (573 °/s): beyond what
+       aircraft turn at, a deg/s log of ordinary manoeuvres.
+    """
+    g = 9.80665
+    # 1. Turns.
+    turning = (f > 1.03 * g) & (w > 0.05)
+    if turning.sum() * dt >= 1.0:
+        a_c = np.sqrt(np.maximum(f[turning] ** 2 - g * g, 0.0))
+        v = float(np.median(a_c / w[turning]))
+        if v < 2.0 and 2.0 <= v / DEG <= 500.0:
+            raise InputError(
+                f"{src}: columns {cols}: in the turns the accelerometers show, centripetal acceleration / "
+                f"rate gives a speed of {v:.3g} m/s ({v / DEG:.3g} m/s if the rates were deg/s); "
+                "values in deg/s? rad/s expected"
+            )
+    # 2. A static log: the gyros read the Earth rate.
+    if span_s >= 10.0 and float(np.std(f)) < 0.05:
+        ratio = float(np.median(w)) / (OMEGA_E / DEG)
+        if 0.8 <= ratio <= 1.2:
+            raise InputError(
+                f"{src}: columns {cols}: a static log whose gyros read {np.median(w):.4g}, "
+                f"57.3 × the Earth rate ({OMEGA_E:.4g} rad/s); values in deg/s? rad/s expected"
+            )
+    # 3. Rates no aircraft turns at.
+    p999 = float(np.percentile(w, 99.9))
+    if p999 > 10.0:
+        raise InputError(
+            f"{src}: columns {cols}: 99.9th percentile rate {p999:.3g} rad/s ({p999 / DEG:.3g} °/s) is "
+            "beyond what aircraft turn at; values in deg/s? rad/s expected"
+        )
 
 
 def read_init(init: Any, where_: str = "init") -> dict[str, float]:
@@ -231,7 +280,9 @@ def read_init(init: Any, where_: str = "init") -> dict[str, float]:
 
 
 def read_truth(truth: Any) -> dict[str, np.ndarray]:
-    """Read a reference trajectory: ``t_s`` and the initial-state keys."""
+    """Read and check a reference trajectory: ``t_s`` and the initial-state
+    keys, with the IMU file's checks (finite values, increasing times, a
+    plausible interval) and unit checks (degrees, seconds)."""
     cols, fmt, src = _columns_of(truth, "truth")
     missing = [k for k in INIT_KEYS if k not in cols]
     if missing:
@@ -243,11 +294,92 @@ def read_truth(truth: Any) -> dict[str, np.ndarray]:
         bad = ~np.isfinite(cols[k])
         if bad.any():
             i = int(np.argmax(bad))
-            raise InputError(f"{src}: {where(fmt, i)}, column '{k}': value is not finite")
-    if (np.diff(t) <= 0).any():
-        i = int(np.argmax(np.diff(t) <= 0)) + 1
+            raise InputError(
+                f"{src}: {where(fmt, i)}, column '{k}': value is {float(cols[k][i])} (not finite)"
+            )
+    dt = np.diff(t)
+    if (dt <= 0).any():
+        i = int(np.argmax(dt <= 0)) + 1
         raise InputError(f"{src}: {where(fmt, i)}, column 't_s': times must increase strictly")
+    med = float(np.median(dt))
+    # A reference may be slower than the IMU (a GNSS fix), not slower than 0.1 Hz.
+    if not 1e-5 <= med <= 10.0:
+        hint = " (t_s in milliseconds or nanoseconds?)" if med > 10.0 else ""
+        raise InputError(
+            f"{src}: column 't_s': median interval {med:.6g} s is outside 10 µs … 10 s{hint}; seconds expected"
+        )
+    for k, lim in (("lat_deg", 90.0), ("lon_deg", 360.0), ("pitch_deg", 90.0)):
+        v = cols[k]
+        if np.abs(v).max() > lim:
+            i = int(np.argmax(np.abs(v) > lim))
+            raise InputError(
+                f"{src}: {where(fmt, i)}, column '{k}': {float(v[i])!r} is beyond ±{lim:g}°"
+            )
+    _check_truth_speed(cols, fmt, src)
     return {k: cols[k] for k in INIT_KEYS}
+
+
+def _check_truth_speed(cols: dict[str, np.ndarray], fmt: str, src: str) -> None:
+    """The reference's positions must move as its velocities say: the path
+    length from lat/lon/alt against the integral of |v| (a WGS-84 mean
+    radius is enough for this unit check). Times in ms or angles in
+    radians are off by 10³ or 57.3."""
+    t = cols["t_s"]
+    r = 6_371_000.0
+    lat = np.radians(cols["lat_deg"])
+    dn = np.diff(lat) * r
+    de = np.diff(np.unwrap(np.radians(cols["lon_deg"]))) * r * np.cos(lat[:-1])
+    du = np.diff(cols["alt_m"])
+    path = float(np.sum(np.sqrt(dn * dn + de * de + du * du)))
+    speed = np.sqrt(cols["v_east_m_s"] ** 2 + cols["v_north_m_s"] ** 2 + cols["v_up_m_s"] ** 2)
+    flown = float(np.sum(0.5 * (speed[1:] + speed[:-1]) * np.diff(t)))
+    if max(path, flown) < 50.0:
+        return  # (nearly) static: nothing to compare
+    ratio = path / flown if flown > 0 else np.inf
+    if not 0.5 <= ratio <= 2.0:
+        hint = ""
+        if 300 <= 1 / ratio <= 3000 or 300 <= ratio <= 3000:
+            hint = " (t_s in milliseconds?)"
+        elif 20 <= 1 / ratio <= 120:
+            hint = " (lat_deg/lon_deg in radians?)"
+        raise InputError(
+            f"{src}: the reference's positions cover {path:.4g} m but its velocities integrate to "
+            f"{flown:.4g} m over t_s (ratio {ratio:.3g}){hint}; positions, velocities and times disagree"
+        )
+
+
+def _check_truth_start(src: str, init: dict[str, float], tr0: np.ndarray, t0: float) -> None:
+    """The reference at the initial-state time must be that state: within
+    100 m, 5 m/s and 10° (a same-trajectory check, not an accuracy one)."""
+    lat = np.radians(init["lat_deg"])
+    r = 6_371_000.0
+    dn = (tr0[0] - init["lat_deg"]) * DEG * r
+    dlon = (tr0[1] - init["lon_deg"] + 180.0) % 360.0 - 180.0
+    de = dlon * DEG * r * np.cos(lat)
+    pos = float(np.hypot(dn, de))
+    checks = [
+        ("position", pos, 100.0, "m"),
+        ("alt_m", abs(tr0[2] - init["alt_m"]), 100.0, "m"),
+        (
+            "velocity",
+            float(
+                np.linalg.norm(
+                    tr0[3:6] - [init["v_east_m_s"], init["v_north_m_s"], init["v_up_m_s"]]
+                )
+            ),
+            5.0,
+            "m/s",
+        ),
+    ]
+    for i, k in ((6, "heading_deg"), (7, "pitch_deg"), (8, "roll_deg")):
+        checks.append((k, abs((tr0[i] - init[k] + 180.0) % 360.0 - 180.0), 10.0, "°"))
+    for what, diff, lim, unit in checks:
+        if not diff <= lim:
+            raise InputError(
+                f"{src}: at the initial-state time t_s = {t0!r} the reference differs from the initial "
+                f"state in {what} by {diff:.4g} {unit} (more than {lim:g} {unit}); is it the same "
+                "trajectory and time base?"
+            )
 
 
 def _interp_truth(truth: dict[str, np.ndarray], t: np.ndarray) -> np.ndarray:
@@ -309,7 +441,18 @@ def replay(
     if gravity is not None and gravity not in GRAVITIES:
         raise ConfigError(f"gravity: '{gravity}' is not one of {', '.join(GRAVITIES)}")
     model = earth if gravity is None else f"{earth}/{gravity}"
+    if output_rate_hz is not None:
+        if isinstance(output_rate_hz, bool) or not isinstance(
+            output_rate_hz, int | float | np.integer | np.floating
+        ):
+            raise ConfigError(
+                f"output_rate_hz: must be a number, got {type(output_rate_hz).__name__} {output_rate_hz!r}"
+            )
+        output_rate_hz = float(output_rate_hz)
+        if not (np.isfinite(output_rate_hz) and output_rate_hz > 0):
+            raise ConfigError(f"output_rate_hz: {output_rate_hz} must be > 0")
     log = read_imu(imu)
+    init_src = str(init) if isinstance(init, str | Path) else "init"
     ini = read_init(init)
     ref = read_truth(truth) if truth is not None else None
     t = log.t_s
@@ -320,8 +463,13 @@ def replay(
         if log.kind == "increments" and not abs(first - dt_med) <= 0.5 * dt_med:
             raise InputError(
                 f"{log.source}: the first increment row (t_s = {float(t[0])!r}) covers {first:.6g} s from the "
-                f"initial-state t_s = {t_init!r}, but the log's interval is {dt_med:.6g} s; "
+                f"initial-state t_s = {t_init!r} ({init_src}), but the log's interval is {dt_med:.6g} s; "
                 "the initial state must be at the start of the first interval"
+            )
+        if log.kind == "rates" and float(t[0]) != t_init:
+            raise InputError(
+                f"{log.source}: the first rate sample's t_s ({float(t[0])!r}) must equal the "
+                f"initial-state t_s ({t_init!r}, {init_src})"
             )
     elif log.kind == "rates":
         t_init = float(t[0])
@@ -329,9 +477,18 @@ def replay(
         t_init = float(t[0] - (t[1] - t[0]))
     every = 1
     if output_rate_hz is not None:
-        if not output_rate_hz > 0:
-            raise ConfigError(f"output_rate_hz: {output_rate_hz} must be > 0")
         every = max(1, int(round(1.0 / (output_rate_hz * dt_med))))
+    if ref is not None:
+        rsrc = str(truth) if isinstance(truth, str | Path) else "truth"
+        t_ref = ref["t_s"]
+        tol = 0.5 * dt_med
+        if t_ref[0] > t_init + tol or t_ref[-1] < float(t[-1]) - tol:
+            raise InputError(
+                f"{rsrc}: the reference covers t_s {float(t_ref[0])!r} … {float(t_ref[-1])!r}, the IMU log "
+                f"{log.source} needs {t_init!r} … {float(t[-1])!r}; a shifted time base? "
+                "(the reference must cover the whole log)"
+            )
+        _check_truth_start(f"{rsrc} (against {init_src})", ini, _interp_truth(ref, np.array([t_init]))[0], t_init)
     vref_alt = vref_vup = None
     if vertical == "fixed" and ref is not None:
         tr = _interp_truth(ref, t)
@@ -385,12 +542,12 @@ def replay(
         err[:, 6:] = np.degrees(err[:, 6:])
         variables.update({k: err[:, i] for i, k in enumerate(ERR_NAMES)})
         attrs["truth_coverage"] = float(np.isfinite(true_nav[:, 0]).mean())
-        if attrs["truth_coverage"] < 1.0:
-            warnings.warn(
-                f"the reference trajectory covers {100 * attrs['truth_coverage']:.1f}% of the output; "
-                "true_* and err_* are NaN elsewhere",
-                stacklevel=2,
-            )
+    res = Result(make_dataset(out["t_s"], variables, attrs))
+    if out["status"].startswith("interrupted"):
+        res.dataset.attrs["status_t_s"] = float(out["diverged_t_s"])
+        exc = KeyboardInterrupt(out["status"])
+        exc.partial_result = res  # type: ignore[attr-defined]
+        raise exc
     if out["status"] != "ok":
-        attrs["diverged_t_s"] = float(out["diverged_t_s"])
-    return Result(make_dataset(out["t_s"], variables, attrs))
+        res.dataset.attrs["diverged_t_s"] = float(out["diverged_t_s"])
+    return res

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from .errors import InputError
 from .names import VARIABLES
 
 
@@ -33,6 +34,14 @@ def make_dataset(
     )
     ds.attrs.update({k: _attr(v) for k, v in attrs.items()})
     return ds
+
+
+def warm_up() -> None:
+    """Pay xarray's and netCDF4's first-use costs (≈ 1 s of lazy imports)
+    before a long run, so saving its record after Ctrl-C is quick."""
+    import netCDF4  # noqa: F401
+
+    make_dataset(np.zeros(1), {"x": np.zeros(1)}, {})
 
 
 def _attr(v: Any) -> Any:
@@ -64,10 +73,11 @@ class Result:
         return f"<insloop.Result {ds.attrs.get('kind', 'run')}: {n} samples over {span:.1f} s, status {self.status}>"
 
     def to_netcdf(self, path: str | Path) -> Path:
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        self.dataset.to_netcdf(path, engine="netcdf4")
-        return path
+        """Write the dataset as CF-1.10 NetCDF, zlib-compressed, atomically
+        (a reader never sees a partial file)."""
+        from .cf import to_netcdf
+
+        return to_netcdf(self.dataset, path)
 
     def to_dataframe(self):
         """All variables as a ``pandas.DataFrame`` indexed by ``t_s``."""
@@ -75,8 +85,27 @@ class Result:
 
     @classmethod
     def from_netcdf(cls, path: str | Path) -> Result:
-        with xr.open_dataset(path, engine="netcdf4") as ds:
-            return cls(ds.load())
+        """Load a result file; an InputError if it is not one or is incomplete."""
+        from .cf import VARIABLES_ATTR
+
+        path = Path(path)
+        if not path.exists():
+            raise FileNotFoundError(2, "No such file", str(path))
+        if path.is_dir():
+            raise InputError(f"{path}: is a directory; a result file (.nc) is expected")
+        try:
+            with xr.open_dataset(path, engine="netcdf4") as ds:
+                ds = ds.load()
+        except (OSError, ValueError, RuntimeError) as exc:
+            raise InputError(f"{path}: not a readable NetCDF result file: {exc}") from None
+        promised = str(ds.attrs.get(VARIABLES_ATTR, "")).split()
+        missing = [v for v in promised if v not in ds.variables]
+        if missing:
+            raise InputError(
+                f"{path}: incomplete result file: {len(missing)} of the {len(promised)} variables "
+                f"its attributes list are missing ({', '.join(missing[:5])}{', …' if len(missing) > 5 else ''})"
+            )
+        return cls(ds)
 
     def summary(self) -> dict[str, float]:
         """Final and maximum absolute values of the error channels present."""

@@ -9,7 +9,9 @@ commands and the temperature-induced error components.
 
 from __future__ import annotations
 
+import os
 import tomllib
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -20,7 +22,7 @@ from . import _core, scenarios
 from .errors import ConfigError
 from .result import Result, make_dataset
 from .scenario_merge import deep_merge
-from .tables import to_toml_text
+from .tables import read_text, to_toml_text
 
 
 @dataclass
@@ -38,7 +40,10 @@ class Scenario:
         return str(self.resolved.get("description", ""))
 
     def with_overrides(self, overrides: dict[str, Any]) -> Scenario:
-        """A copy with `overrides` (nested dict, same layout) merged in."""
+        """A copy with `overrides` (nested dict, same layout; numpy values
+        allowed) merged in."""
+        if not isinstance(overrides, dict):
+            raise ConfigError(f"overrides: expected a dict, got {type(overrides).__name__}")
         doc = tomllib.loads(self.text)
         deep_merge(doc, overrides)
         return _validated(self.name, to_toml_text(doc), self.source)
@@ -81,11 +86,15 @@ def _validated(name: str, text: str, source: str) -> Scenario:
 
 def load_scenario(name_or_path: str | Path, overrides: dict[str, Any] | None = None) -> Scenario:
     """A built-in scenario by name (``insloop.scenarios.names()``) or a TOML file."""
+    if not isinstance(name_or_path, str | Path):
+        raise ConfigError(
+            f"scenario: expected a built-in name, a TOML path, a Scenario or a dict, got {type(name_or_path).__name__}"
+        )
+    if overrides is not None and not isinstance(overrides, dict):
+        raise ConfigError(f"overrides: expected a dict, got {type(overrides).__name__}")
     p = Path(name_or_path)
     if isinstance(name_or_path, Path) or p.suffix == ".toml" or p.exists():
-        if not p.exists():
-            raise FileNotFoundError(2, "No such file", str(p))
-        sc = _validated(p.stem, p.read_text(encoding="utf-8"), str(p))
+        sc = _validated(p.stem, read_text(p), str(p))
     elif str(name_or_path) in scenarios.names():
         f = scenarios.path(str(name_or_path))
         sc = _validated(
@@ -98,19 +107,87 @@ def load_scenario(name_or_path: str | Path, overrides: dict[str, Any] | None = N
     return sc.with_overrides(overrides) if overrides else sc
 
 
+def from_dict(table: dict[str, Any], name: str | None = None) -> Scenario:
+    """A scenario from a dict laid out as the TOML file (validated)."""
+    nm = str(name or table.get("name", "scenario"))
+    return _validated(nm, to_toml_text(table), f"<dict {nm}>")
+
+
+def _as_scenario(scenario: Any) -> Scenario:
+    if isinstance(scenario, Scenario):
+        return scenario
+    if isinstance(scenario, dict):
+        return from_dict(scenario)
+    return load_scenario(scenario)
+
+
+def _as_int(name: str, value: Any, lo: int, hi: int) -> int:
+    """`value` as an int in lo..hi-1; ConfigError naming `name` otherwise
+    (no silent truncation of 3.7, no bools)."""
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        if isinstance(value, float | np.floating) and float(value).is_integer():
+            value = int(value)
+        else:
+            raise ConfigError(f"{name}: must be an integer, got {type(value).__name__} {value!r}")
+    value = int(value)
+    if not lo <= value < hi:
+        raise ConfigError(f"{name}: must be in {lo}..{hi - 1}, got {value}")
+    return value
+
+
+# TOML integers are signed 64-bit (TOML 1.0 §integer): the largest seed a
+# scenario file can hold.
+SEED_LIMIT = 2**63
+# Output memory a run may take before it is refused (GiB); override with
+# the environment variable INSLOOP_MAX_OUTPUT_GIB.
+MAX_OUTPUT_GIB = 4.0
+
+
+def output_bytes(resolved: dict[str, Any]) -> int:
+    """Bytes the record of a run takes: (channels + t_s) × rows × 8."""
+    rows = int(float(resolved["duration_s"]) * float(resolved["rates"]["output_hz"])) + 2
+    return (len(_core.SIM_CHANNELS) + 1) * rows * 8
+
+
+def check_output_size(sc: Scenario) -> None:
+    """Refuse, with the figure, a run whose record would not fit the limit."""
+    raw = os.environ.get("INSLOOP_MAX_OUTPUT_GIB")
+    try:
+        limit_gib = float(raw) if raw else MAX_OUTPUT_GIB
+    except ValueError:
+        raise ConfigError(f"INSLOOP_MAX_OUTPUT_GIB: '{raw}' is not a number") from None
+    need = output_bytes(sc.resolved)
+    if need > limit_gib * 2**30:
+        r = sc.resolved
+        raise ConfigError(
+            f"{sc.source}: the run would record {need / 2**30:.1f} GiB "
+            f"(duration_s = {r['duration_s']:g} at rates.output_hz = {r['rates']['output_hz']:g}, "
+            f"{len(_core.SIM_CHANNELS) + 1} channels × 8 bytes), above the limit of {limit_gib:g} GiB; "
+            "lower rates.output_hz or duration_s, or raise INSLOOP_MAX_OUTPUT_GIB"
+        )
+
+
 def run(scenario: Scenario | str | Path, run_index: int = 0, seed: int | None = None) -> Result:
-    """Fly a scenario; returns its Result (status "ok" or how the run ended)."""
-    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    """Fly a scenario; returns its Result (status "ok" or how the run ended).
+
+    `scenario`: a Scenario, a built-in name, a TOML path or a dict laid out
+    as the file. Ctrl-C raises KeyboardInterrupt whose ``partial_result``
+    holds what was recorded (status "interrupted")."""
+    if scenario is None:
+        raise ConfigError("scenario: missing (a Scenario, a built-in name, a TOML path or a dict)")
+    sc = _as_scenario(scenario)
+    run_index = _as_int("run_index", run_index, 0, 2**64)
     if seed is not None:
-        sc = sc.with_overrides({"seed": int(seed)})
-    out = _core.scenario_run(sc.text, sc.source, int(run_index))
+        sc = sc.with_overrides({"seed": _as_int("seed", seed, 0, SEED_LIMIT)})
+    check_output_size(sc)
+    out = _core.scenario_run(sc.text, sc.source, run_index)
     attrs: dict[str, Any] = {
         "kind": "closed_loop",
         "scenario": sc.name,
         "scenario_source": sc.source,
         "description": sc.description,
         "seed": int(sc.resolved["seed"]),
-        "run_index": int(run_index),
+        "run_index": run_index,
         "status": out["status"] if out["status"] == "ok" else out["status_text"],
         "status_kind": out["status"],
         "scenario_toml": to_toml_text(sc.resolved),
@@ -122,13 +199,44 @@ def run(scenario: Scenario | str | Path, run_index: int = 0, seed: int | None = 
     # are attributes of a single run.
     for name in [k for k in channels if k.startswith("stat_")]:
         attrs[name] = float(channels.pop(name)[0])
-    return Result(make_dataset(out["t_s"], channels, attrs))
+    res = Result(make_dataset(out["t_s"], channels, attrs))
+    if out["status"] == "interrupted":
+        exc = KeyboardInterrupt(out["status_text"])
+        exc.partial_result = res  # type: ignore[attr-defined]
+        raise exc
+    return res
+
+
+def unique_labels(scs: list[Scenario]) -> tuple[list[str], list[str]]:
+    """Labels for results of `scs`: their names, with "-2", "-3" … added to
+    repeats; and one note per renamed scenario."""
+    seen: dict[str, int] = {}
+    labels, notes = [], []
+    taken = {sc.name for sc in scs}
+    for sc in scs:
+        n = seen.get(sc.name, 0) + 1
+        seen[sc.name] = n
+        label = sc.name
+        if n > 1:
+            k = n
+            while f"{sc.name}-{k}" in taken:
+                k += 1
+            label = f"{sc.name}-{k}"
+            taken.add(label)
+            notes.append(
+                f"scenario '{sc.name}' appears more than once; {sc.source} is labelled '{label}'"
+            )
+        labels.append(label)
+    return labels, notes
 
 
 def compare(names: list[str | Path | Scenario]) -> dict[str, Result]:
-    """Run several scenarios; {label: Result} in the given order."""
-    out: dict[str, Result] = {}
-    for n in names:
-        sc = n if isinstance(n, Scenario) else load_scenario(n)
-        out[sc.name] = run(sc)
-    return out
+    """Run several scenarios; {label: Result} in the given order. Repeated
+    names get "-2", "-3" … (a warning says which)."""
+    if isinstance(names, str | Path | Scenario) or not hasattr(names, "__iter__"):
+        raise ConfigError("names: expected a list of scenarios")
+    scs = [_as_scenario(n) for n in names]
+    labels, notes = unique_labels(scs)
+    for note in notes:
+        warnings.warn(note, stacklevel=2)
+    return {label: run(sc) for label, sc in zip(labels, scs, strict=True)}

@@ -36,8 +36,37 @@ def read_table(path: str | Path) -> tuple[dict[str, np.ndarray], str]:
     """Read a numeric column table; returns ({column: float64 array}, format)."""
     path = Path(path)
     fmt = table_format(path)
+    check_readable(path)
+    try:
+        return _read_table(path, fmt)
+    except UnicodeDecodeError as exc:
+        raise InputError(
+            f"{path}: not UTF-8 text (byte {exc.start}: {exc.reason}); save it as UTF-8"
+        ) from None
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read: {exc.strerror or exc}") from None
+
+
+def check_readable(path: Path) -> None:
+    """FileNotFoundError if `path` is missing, InputError if it is a folder."""
     if not path.exists():
         raise FileNotFoundError(2, "No such file", str(path))
+    if path.is_dir():
+        raise InputError(f"{path}: is a directory; a file is expected")
+
+
+def _drop_trailing_blank_rows(df: pd.DataFrame) -> pd.DataFrame:
+    """Blank lines at the end of a CSV (editors add them) are not rows."""
+    if df.empty:
+        return df
+    blank = df.apply(lambda c: c.isna() | (c.str.strip() == "")).all(axis=1).to_numpy()
+    n = len(blank)
+    while n > 0 and blank[n - 1]:
+        n -= 1
+    return df.iloc[:n]
+
+
+def _read_table(path: Path, fmt: str) -> tuple[dict[str, np.ndarray], str]:
     if fmt == "csv":
         import csv
 
@@ -64,6 +93,7 @@ def read_table(path: str | Path) -> tuple[dict[str, np.ndarray], str]:
             raise InputError(
                 f"{path}: the file is empty (a header line and data rows are expected)"
             ) from None
+        df = _drop_trailing_blank_rows(df)
         cols = {}
         for name in df.columns:
             raw = df[name]
@@ -88,7 +118,7 @@ def read_table(path: str | Path) -> tuple[dict[str, np.ndarray], str]:
         try:
             with np.load(path, allow_pickle=False) as z:
                 cols = {k: np.asarray(z[k]) for k in z.files}
-        except (ValueError, OSError) as exc:
+        except Exception as exc:  # zipfile.BadZipFile, zlib.error on a corrupt archive
             raise InputError(f"{path}: not a readable NPZ file: {exc}") from None
     else:
         try:
@@ -111,29 +141,53 @@ def read_table(path: str | Path) -> tuple[dict[str, np.ndarray], str]:
 
 def write_table(path: str | Path, columns: dict[str, np.ndarray]) -> Path:
     """Write columns; CSV numbers in their shortest exact (round-trip) form."""
+    from .atomic import write_with
+
     path = Path(path)
     fmt = table_format(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     arrays = {k: np.asarray(v, dtype=np.float64) for k, v in columns.items()}
-    if fmt == "csv":
-        # pandas writes floats by repr: the shortest string that round-trips.
-        pd.DataFrame(arrays).to_csv(path, index=False, na_rep="nan")
-    elif fmt == "npz":
-        np.savez(path, **arrays)
-    else:
-        pd.DataFrame(arrays).to_parquet(path, index=False)
-    return path
+
+    def write(tmp: Path) -> None:
+        if fmt == "csv":
+            # pandas writes floats by repr: the shortest string that round-trips.
+            pd.DataFrame(arrays).to_csv(tmp, index=False, na_rep="nan")
+        elif fmt == "npz":
+            with open(tmp, "wb") as f:  # a file object: savez adds no ".npz"
+                np.savez(f, **arrays)
+        else:
+            pd.DataFrame(arrays).to_parquet(tmp, index=False)
+
+    return write_with(path, write)
 
 
 def read_toml(path: str | Path) -> dict:
-    import tomllib
+    path = Path(path)
+    return parse_toml(read_text(path), path)
+
+
+def read_text(path: str | Path) -> str:
+    """A UTF-8 text file's content; one-line errors for a missing file, a
+    folder, unreadable or non-UTF-8 content."""
+    from .errors import ConfigError
 
     path = Path(path)
-    if not path.exists():
-        raise FileNotFoundError(2, "No such file", str(path))
+    check_readable(path)
     try:
-        with path.open("rb") as f:
-            return tomllib.load(f)
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(
+            f"{path}: not UTF-8 text (byte {exc.start}: {exc.reason}); save it as UTF-8"
+        ) from None
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read: {exc.strerror or exc}") from None
+
+
+def parse_toml(text: str, path: str | Path) -> dict:
+    """Parse TOML text; ConfigError naming `path` and the line on a syntax error."""
+    import tomllib
+
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         from .errors import ConfigError
 
@@ -142,30 +196,36 @@ def read_toml(path: str | Path) -> dict:
 
 def write_flat_toml(path: str | Path, values: dict[str, float]) -> Path:
     """Write a flat table of numbers (exact round trip through repr)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text("".join(f"{k} = {float(v)!r}\n" for k, v in values.items()))
-    return path
+    from .atomic import write_text
+
+    return write_text(path, "".join(f"{k} = {float(v)!r}\n" for k, v in values.items()))
 
 
-def _toml_value(v: Any) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int | float | np.integer | np.floating):
-        return repr(float(v)) if isinstance(v, float | np.floating) else str(int(v))
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+def plain(v: Any, key: str = "value") -> Any:
+    """`v` with numpy scalars and arrays turned into Python numbers and lists
+    (what a TOML writer takes); None entries of tables are dropped."""
+    if isinstance(v, np.ndarray):
+        return [plain(x, key) for x in v.tolist()]
+    if isinstance(v, np.bool_):
+        return bool(v)
+    if isinstance(v, np.integer):
+        return int(v)
+    if isinstance(v, np.floating):
+        return float(v)
+    if isinstance(v, bool | int | float | str):
+        return v
     if isinstance(v, list | tuple):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+        return [plain(x, key) for x in v]
     if isinstance(v, Mapping):
-        items = (f"{k} = {_toml_value(x)}" for k, x in v.items() if x is not None)
-        return "{" + ", ".join(items) + "}"
-    raise InputError(f"cannot express {type(v).__name__} {v!r} in TOML")
+        return {str(k): plain(x, f"{key}.{k}") for k, x in v.items() if x is not None}
+    from .errors import ConfigError
+
+    raise ConfigError(f"{key}: cannot express {type(v).__name__} {v!r} in TOML")
 
 
 def to_toml_text(cfg: Mapping[str, Any]) -> str:
-    """A mapping as TOML text: one key per line, sections as inline tables
-    (TOML 1.0 §inline-table). The standard library only reads TOML; our
-    schemas need nothing more than this to write it."""
-    lines = (f"{k} = {_toml_value(v)}" for k, v in cfg.items() if v is not None)
-    return "\n".join(lines) + "\n"
+    """A mapping as TOML text, by a real TOML writer (tomli-w): keys with
+    dots or quotes and strings with escapes round-trip exactly."""
+    import tomli_w
+
+    return tomli_w.dumps(plain(cfg, "scenario"))

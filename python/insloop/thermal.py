@@ -93,14 +93,14 @@ class Calibration:
 
     def save(self, path: str | Path) -> Path:
         """Write the table as TOML or JSON (by suffix)."""
+        from .atomic import write_text
+
         path = Path(path)
         if path.suffix.lower() == ".json":
-            path.write_text(self.to_json(), encoding="utf-8")
-        elif path.suffix.lower() == ".toml":
-            path.write_text(self.to_toml(), encoding="utf-8")
-        else:
-            raise InputError(f"{path}: table files are .toml or .json")
-        return path
+            return write_text(path, self.to_json())
+        if path.suffix.lower() == ".toml":
+            return write_text(path, self.to_toml())
+        raise InputError(f"{path}: table files are .toml or .json")
 
     def format(self) -> str:
         """The table as text: coefficient ± 1σ per sensor, axis and power."""
@@ -183,9 +183,9 @@ class Calibration:
             f"Thermal chamber calibration ({self.raw['chamber']['profile']}, order {self.order})"
         )
         fig.tight_layout()
-        path = Path(path)
-        fig.savefig(path, dpi=90)
-        return path
+        from .atomic import write_with
+
+        return write_with(path, lambda tmp: fig.savefig(tmp, dpi=90, format="png"))
 
 
 def _binned(x: np.ndarray, y: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:

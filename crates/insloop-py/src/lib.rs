@@ -5,6 +5,7 @@ use pyo3::prelude::*;
 mod errors;
 mod flight;
 mod imu;
+mod interrupt;
 mod montecarlo;
 mod nav;
 mod sim;

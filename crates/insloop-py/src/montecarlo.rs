@@ -58,6 +58,7 @@ fn mc_run_batch<'py>(
         percentile_bins,
         store_runs,
     };
+    insloop_core::interrupt::clear();
     let cancel = AtomicBool::new(false);
     let done = AtomicU64::new(0);
     let mut reported = 0u64;
@@ -84,6 +85,8 @@ fn mc_run_batch<'py>(
             });
             if interrupt.is_none() {
                 if let Err(e) = py.check_signals() {
+                    // Runs in flight stop too (their batch is dropped).
+                    insloop_core::interrupt::request();
                     cancel.store(true, Ordering::Relaxed);
                     interrupt = Some(e);
                 }
@@ -104,6 +107,7 @@ fn mc_run_batch<'py>(
         }
         worker.join()
     });
+    insloop_core::interrupt::clear();
     if let Some(e) = interrupt {
         return Err(e);
     }

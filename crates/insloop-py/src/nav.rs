@@ -242,23 +242,23 @@ fn run_ins<'py>(
         }
     };
     let init = nav_state(&init);
-    let out = py
-        .detach(|| {
-            let log = if cols == 0 {
-                ImuLog::Rates {
-                    gyro: &a,
-                    accel: &b,
-                }
-            } else {
-                ImuLog::Increments { dtheta: &a, dv: &b }
-            };
-            replay(e, init, t_init, &t, log, vref.as_deref(), opt)
-        })
-        .map_err(to_py)?;
+    let (out, _interrupt) = crate::interrupt::run(py, || {
+        let log = if cols == 0 {
+            ImuLog::Rates {
+                gyro: &a,
+                accel: &b,
+            }
+        } else {
+            ImuLog::Increments { dtheta: &a, dv: &b }
+        };
+        replay(e, init, t_init, &t, log, vref.as_deref(), opt)
+    });
+    let out = out.map_err(to_py)?;
     let d = PyDict::new(py);
-    let (status, t_div) = match &out.diverged {
-        None => ("ok".to_string(), f64::NAN),
-        Some((t, why)) => (format!("diverged at t = {t} s: {why}"), *t),
+    let (status, t_div) = match (&out.diverged, out.interrupted) {
+        (Some((t, why)), _) => (format!("diverged at t = {t} s: {why}"), *t),
+        (None, Some(t)) => (format!("interrupted at t = {t} s"), t),
+        (None, None) => ("ok".to_string(), f64::NAN),
     };
     d.set_item("status", status)?;
     d.set_item("diverged_t_s", t_div)?;

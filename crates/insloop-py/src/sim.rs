@@ -25,7 +25,8 @@ fn scenario_resolve(text: &str, source: &str) -> PyResult<String> {
 
 /// Run run `run` of a scenario (TOML text). Returns {"t_s": array,
 /// "channels": {name: array}, "status": "ok"|kind, "status_text": str,
-/// "status_t_s": float}. The GIL is released while it runs.
+/// "status_t_s": float}. The GIL is released while it runs; Ctrl-C ends it
+/// with status "interrupted" and what was recorded until then.
 #[pyfunction]
 #[pyo3(signature = (text, source = "scenario", run_index = 0))]
 fn scenario_run<'py>(
@@ -35,14 +36,19 @@ fn scenario_run<'py>(
     run_index: u64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let sc = Scenario::from_toml(text, source).map_err(to_py)?;
-    let out = py.detach(|| run(&sc, run_index)).map_err(to_py)?;
+    // Ctrl-C ends the run early with status "interrupted"; the Python side
+    // raises KeyboardInterrupt carrying the partial result.
+    let (out, _interrupt) = crate::interrupt::run(py, || run(&sc, run_index));
+    let out = out.map_err(|e| to_py(e.in_source(source)))?;
     let d = PyDict::new(py);
     let status = out.status.clone().unwrap_or(RunStatus::Ok);
     d.set_item("status", status.name())?;
     d.set_item("status_text", status.describe())?;
     let t_end = match &status {
         RunStatus::Ok => f64::NAN,
-        RunStatus::FlightEnded { t_s, .. } | RunStatus::Diverged { t_s, .. } => *t_s,
+        RunStatus::FlightEnded { t_s, .. }
+        | RunStatus::Diverged { t_s, .. }
+        | RunStatus::Interrupted { t_s } => *t_s,
     };
     d.set_item("status_t_s", t_end)?;
     d.set_item("t_s", PyArray1::from_vec(py, out.t_s))?;

@@ -72,6 +72,13 @@ def configured_terms(cfg: dict, sensor: str) -> dict[str, float]:
 def main(args: argparse.Namespace) -> int:
     if not args.hours > 0 or not args.rate_hz > 0:
         raise InputError("--hours and --rate-hz must be > 0")
+    from pathlib import Path
+
+    from ..atomic import OutputError, check_writable
+
+    if Path(args.out).is_dir():
+        raise OutputError(f"{args.out}: is a directory; -o names the PNG file")
+    check_writable(Path(args.out).parent)  # before the work, not after
     n = int(round(args.hours * 3600.0 * args.rate_hz))
     block = max(1, int(np.ceil(n / MAX_SAMPLES)))
     ds = imu.simulate_static(

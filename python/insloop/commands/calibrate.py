@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from ..atomic import check_writable
 from ..errors import ConfigError, InputError
 from ..thermal import PROFILES, calibrate
 
@@ -48,11 +49,11 @@ def _read_config(path: str) -> tuple[object, dict, object]:
         import tomllib
     except ModuleNotFoundError:  # Python 3.10
         import tomli as tomllib
+    from ..tables import read_text
+
     p = Path(path)
-    if not p.exists():
-        raise FileNotFoundError(2, "No such file", str(p))
     try:
-        doc = tomllib.loads(p.read_text(encoding="utf-8"))
+        doc = tomllib.loads(read_text(p))
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{p}: {exc}") from None
     unknown = set(doc) - {"thermal", "chamber", "imu"}
@@ -62,6 +63,7 @@ def _read_config(path: str) -> tuple[object, dict, object]:
 
 
 def main(args: argparse.Namespace) -> int:
+    out = check_writable(args.out)  # before the work, not after
     thermal: object = args.preset
     chamber: dict = {}
     imu: object = None
@@ -81,8 +83,6 @@ def main(args: argparse.Namespace) -> int:
         imu=imu,
     )
     print(cal.format())
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     table = cal.save(out / f"thermal_calibration.{args.format}")
     print(f"  table -> {table}")
     if not args.no_plot:

@@ -8,9 +8,12 @@ failed (the others are in the statistics), 130 if interrupted.
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
+import sys
 
+from ..atomic import check_writable
 from ..montecarlo import failures_table, monte_carlo, run_kinds
+from . import _progress
+from ._closed_loop import EXIT_INTERRUPTED, add_output_options, emit, json_out, say
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -44,12 +47,15 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--store-runs", action="store_true", help="keep every run (memory and disk O(runs))"
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_output_options(p)
     p.set_defaults(func=main)
 
 
 def main(args: argparse.Namespace) -> int:
     scheduler = args.scheduler or args.dask
-    out = Path(args.out)
+    out = check_writable(args.out)  # before the runs, not after
+    stream = emit(args)
+    show = _progress.enabled(args.quiet) and not args.no_progress
     try:
         ds = monte_carlo(
             args.scenario,
@@ -60,36 +66,57 @@ def main(args: argparse.Namespace) -> int:
             scheduler=scheduler,
             out_dir=out,
             store_runs=args.store_runs,
-            progress=not args.no_progress,
+            progress=show,
         )
     except KeyboardInterrupt:
         print(
             f"insloop montecarlo: interrupted; finished batches are in {out}/batches, "
-            "run the same command again to resume"
+            "run the same command again to resume",
+            file=sys.stderr,
         )
-        raise
+        return EXIT_INTERRUPTED
     a = ds.attrs
-    print(
-        f"runs: {a['runs_ok']} ok, {a['runs_failed']} failed of {a['runs_total']} -> {out / 'result.nc'}"
+    say(
+        stream,
+        f"runs: {a['runs_ok']} ok, {a['runs_failed']} failed of {a['runs_total']} -> {out / 'result.nc'}",
     )
     if a["runs_failed"]:
-        print(f"failed: {a['failures_by_kind']}")
-        print(failures_table(ds).head(20).to_string(index=False))
+        print(
+            f"insloop: {a['runs_failed']} of {a['runs_total']} runs failed: {a['failures_by_kind']}",
+            file=sys.stderr,
+        )
+        say(stream, failures_table(ds).head(20).to_string(index=False))
+    final: dict[str, dict[str, float]] = {}
     if "t_s" in ds.coords:
         t = float(ds.t_s[-1])
-        print(f"at t = {t:g} s:        mean         std         p95")
+        say(stream, f"at t = {t:g} s:        mean         std         p95")
         for name in ("err_east_m", "err_north_m", "err_up_m", "err_horizontal_m"):
             if f"{name}_mean" in ds:
-                m, s = ds[f"{name}_mean"].values[-1], ds[f"{name}_std"].values[-1]
+                m, s_ = ds[f"{name}_mean"].values[-1], ds[f"{name}_std"].values[-1]
                 p = ds[f"{name}_p95"].values[-1] if f"{name}_p95" in ds else float("nan")
-                print(f"  {name:<18}{m:>12.4g}{s:>12.4g}{p:>12.4g}")
+                final[name] = {"mean": float(m), "std": float(s_), "p95": float(p)}
+                say(stream, f"  {name:<18}{m:>12.4g}{s_:>12.4g}{p:>12.4g}")
         for name, label in (("cep50_m", "CEP50"), ("cep95_m", "CEP95"), ("two_drms_m", "2DRMS")):
             if name in ds:
-                print(f"  {label:<18}{ds[name].values[-1]:>12.4g} m")
+                final[name] = {"value": float(ds[name].values[-1])}
+                say(stream, f"  {label:<18}{ds[name].values[-1]:>12.4g} m")
+    report = None
     if "t_s" in ds.coords and ds.sizes.get("t_s", 0) > 1:
         from ..mc_report import write_mc_report
 
-        print(
-            f"report: {write_mc_report(ds, out / 'report.html', f'insloop Monte Carlo: {args.scenario}')}"
+        report = write_mc_report(ds, out / "report.html", f"insloop Monte Carlo: {args.scenario}")
+        say(stream, f"report: {report}")
+    if args.json:
+        json_out(
+            {
+                "result": str(out / "result.nc"),
+                "report": str(report) if report else None,
+                "runs_total": int(a["runs_total"]),
+                "runs_ok": int(a["runs_ok"]),
+                "runs_failed": int(a["runs_failed"]),
+                "failures_by_kind": a["failures_by_kind"],
+                "t_final_s": float(ds.t_s[-1]) if "t_s" in ds.coords else None,
+                "final": final,
+            }
         )
     return 1 if a["runs_failed"] else 0

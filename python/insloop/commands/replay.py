@@ -4,8 +4,13 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
+from ..atomic import OutputError, check_writable
 from ..replay import ALGORITHMS, EARTHS, GRAVITIES, VERTICALS, replay
+from ..result import warm_up
+from . import _progress
+from ._closed_loop import EXIT_INTERRUPTED, add_output_options, emit, json_out, say
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -25,37 +30,72 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--output-rate-hz", type=float, help="decimate the output (default: every sample)"
     )
     p.add_argument("-o", "--out", required=True, help="output NetCDF file")
+    add_output_options(p)
     p.set_defaults(func=main)
 
 
+def _check_out(path: Path) -> None:
+    """-o must name a file in a writable folder; checked before the replay."""
+    if path.is_dir():
+        raise OutputError(f"{path}: is a directory; -o names the output NetCDF file")
+    check_writable(path.parent)
+
+
 def main(args: argparse.Namespace) -> int:
-    res = replay(
-        args.file,
-        args.init,
-        truth=args.truth,
-        algorithm=args.algorithm,
-        earth=args.earth,
-        vertical=args.vertical,
-        output_rate_hz=args.output_rate_hz,
-        gravity=args.gravity,
-    )
-    path = res.to_netcdf(args.out)
-    ds = res.dataset
-    print(
-        f"replayed {ds.attrs['imu_kind']} from {args.file}: {ds.sizes['t_s']} states over "
-        f"{float(ds.t_s[-1] - ds.t_s[0]):.1f} s ({args.algorithm}, {args.earth}, vertical {args.vertical})"
-    )
-    for k, v in res.summary().items():
-        if k.endswith(("_final",)) and k.startswith("err_horizontal"):
-            print(f"  horizontal error at end: {v:.4g} m")
-    if "truth_coverage" in ds.attrs and ds.attrs["truth_coverage"] < 1.0:
+    out = Path(args.out)
+    _check_out(out)
+    warm_up()
+    stream = emit(args)
+    try:
+        with _progress.busy("replaying", _progress.enabled(args.quiet)):
+            res = replay(
+                args.file,
+                args.init,
+                truth=args.truth,
+                algorithm=args.algorithm,
+                earth=args.earth,
+                vertical=args.vertical,
+                output_rate_hz=args.output_rate_hz,
+                gravity=args.gravity,
+            )
+    except KeyboardInterrupt as exc:
+        part = getattr(exc, "partial_result", None)
+        if part is None:
+            raise
+        path = part.to_netcdf(out)
         print(
-            f"  note: the reference covers {100 * ds.attrs['truth_coverage']:.1f}% of the output; errors are NaN elsewhere"
+            f"insloop: interrupted: {part.status}; the {part.dataset.sizes['t_s']} states "
+            f"computed are in {path}",
+            file=sys.stderr,
         )
-    print(f"  -> {path}")
+        return EXIT_INTERRUPTED
+    path = res.to_netcdf(out)
+    ds = res.dataset
+    say(
+        stream,
+        f"replayed {ds.attrs['imu_kind']} from {args.file}: {ds.sizes['t_s']} states over "
+        f"{float(ds.t_s[-1] - ds.t_s[0]):.1f} s ({args.algorithm}, {args.earth}, vertical {args.vertical})",
+    )
+    summary = res.summary()
+    if "err_horizontal_m_final" in summary:
+        say(stream, f"  horizontal error at end: {summary['err_horizontal_m_final']:.4g} m")
+    say(stream, f"  -> {path}")
+    if args.json:
+        json_out(
+            {
+                "file": str(path),
+                "source": str(args.file),
+                "imu_kind": ds.attrs["imu_kind"],
+                "status": res.status,
+                "states": int(ds.sizes["t_s"]),
+                "t_start_s": float(ds.t_s[0]),
+                "t_end_s": float(ds.t_s[-1]),
+                "summary": summary,
+            }
+        )
     if res.status != "ok":
         print(
-            f"insloop: replay stopped: {res.status} (the states before it are kept)",
+            f"insloop: replay stopped: {res.status} (the states before it are kept in {path})",
             file=sys.stderr,
         )
         return 1

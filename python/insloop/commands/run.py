@@ -9,12 +9,11 @@ built-in name or a TOML file) it runs that one.
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 from .. import scenarios
-from ..sim import load_scenario
-from ._closed_loop import run_and_report
+from ..sim import SEED_LIMIT, _as_int, load_scenario
+from ._closed_loop import add_output_options, run_and_report
 
 THESIS = ["thesis-no-tc", "thesis-tc"]
 
@@ -31,6 +30,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("-o", "--out", default="out", help="output directory (default: out)")
     p.add_argument("--seed", type=int, help="override the scenario's seed")
     p.add_argument("--no-report", action="store_true", help="write the NetCDF results only")
+    add_output_options(p)
     p.set_defaults(func=main)
 
 
@@ -38,12 +38,11 @@ def main(args: argparse.Namespace) -> int:
     names = THESIS if args.scenario is None else [args.scenario]
     scs = [load_scenario(n) for n in names]
     if args.seed is not None:
-        scs = [s.with_overrides({"seed": args.seed}) for s in scs]
+        seed = _as_int("--seed", args.seed, 0, SEED_LIMIT)
+        scs = [s.with_overrides({"seed": seed}) for s in scs]
     title = (
         "insloop: SINS accuracy with and without temperature compensation"
         if args.scenario is None
         else None
     )
-    return run_and_report(
-        scs, Path(args.out), title=title, report=not args.no_report, stream=sys.stdout
-    )
+    return run_and_report(scs, Path(args.out), title=title, report=not args.no_report, args=args)

@@ -22,6 +22,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
+    from ..atomic import check_writable
+
+    check_writable(args.out)
     data = generate(trajectories.resolve(args.spec), args.rate_hz, args.earth)
     files = data.write(args.out, args.kind, args.format)
     for k, f in files.items():
