@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -15,8 +14,10 @@ EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
 
 def cli(*args, cwd=None):
-    exe = shutil.which("insloop")
-    cmd = [exe] if exe else [sys.executable, "-m", "insloop.cli"]
+    # The script of the interpreter running the tests (not whichever
+    # `insloop` is first on PATH).
+    exe = Path(sys.executable).with_name("insloop")
+    cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "insloop.cli"]
     return subprocess.run([*cmd, *map(str, args)], capture_output=True, text=True, cwd=cwd)
 
 

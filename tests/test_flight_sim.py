@@ -53,10 +53,13 @@ def test_level_flight_and_mission() -> None:
 
 
 def test_ground_impact_is_a_status() -> None:
+    # A downdraft stronger than the climb performance (a waypoint below the
+    # ground is refused up front) sinks the aircraft into the ground.
     cfg = {
         "ground_alt_m": 200.0,
+        "wind": {"vertical_m_s": -12.0},
         "mission": {
-            "waypoints": [{"north_m": 3000.0, "east_m": 0.0, "alt_m": 100.0, "airspeed_m_s": 25.0}]
+            "waypoints": [{"north_m": 3000.0, "east_m": 0.0, "alt_m": 300.0, "airspeed_m_s": 25.0}]
         },
     }
     out = insloop.simulate_flight(cfg, duration_s=300.0)

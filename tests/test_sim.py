@@ -139,10 +139,13 @@ def test_schema_is_json_and_rejects_unknown_keys():
 
 
 def test_a_flight_into_the_ground_is_a_result(tmp_path):
-    # A waypoint 50 m below the ellipsoid: the run ends with ground impact, the
-    # record up to it is kept, and the CLI says so with exit code 1.
+    # A downdraft stronger than the Aerosonde can climb (a waypoint below the
+    # ground is refused up front): the run ends with ground impact, the record
+    # up to it is kept, and the CLI says so with exit code 1, naming the
+    # reason and the time in full on stderr.
     p = tmp_path / "crash.toml"
-    text = insloop.scenarios.path("ideal-imu").read_text().replace("alt_m = 700.0", "alt_m = -50.0")
+    text = insloop.scenarios.path("ideal-imu").read_text()
+    text = text.replace("from_deg = 270.0", "from_deg = 270.0\nvertical_m_s = -12.0")
     p.write_text(text)
     res = insloop.run(insloop.load_scenario(p))
     assert res.dataset.attrs["status_kind"] == "ground_impact"
@@ -150,6 +153,7 @@ def test_a_flight_into_the_ground_is_a_result(tmp_path):
     assert 10.0 < t_end < 1200.0 and abs(float(res.dataset.t_s[-1]) - t_end) < 0.02
     r = cli("run", p, "-o", tmp_path / "o", "--no-report")
     assert r.returncode == 1 and "ground_impact" in r.stdout
+    assert f"crash: the run ended early: ground_impact at t = {t_end:.2f} s" in r.stderr, r.stderr
     assert (tmp_path / "o" / "crash.nc").exists()
 
 

@@ -332,6 +332,7 @@ def monte_carlo(
                 f"the disk has {free / 1e9:.3g} GB free",
                 stacklevel=3,
             )
+
     bar = None
     if progress is True:
         from tqdm.auto import tqdm

@@ -488,7 +488,9 @@ def replay(
                 f"{log.source} needs {t_init!r} … {float(t[-1])!r}; a shifted time base? "
                 "(the reference must cover the whole log)"
             )
-        _check_truth_start(f"{rsrc} (against {init_src})", ini, _interp_truth(ref, np.array([t_init]))[0], t_init)
+        _check_truth_start(
+            f"{rsrc} (against {init_src})", ini, _interp_truth(ref, np.array([t_init]))[0], t_init
+        )
     vref_alt = vref_vup = None
     if vertical == "fixed" and ref is not None:
         tr = _interp_truth(ref, t)
