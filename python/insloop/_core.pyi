@@ -33,9 +33,23 @@ def run_ins(
     vref_alt_m: _F | None = None,
     vref_v_up_m_s: _F | None = None,
     every: int = 1,
-) -> dict[str, _F]: ...
+) -> dict[str, _F]:
+    """States of a replay; "status" is "ok", "diverged at t = …" or
+    "interrupted at t = …" (Ctrl-C), "diverged_t_s" the time of either."""
+
 def nav_errors(ins: _F, truth: _F, earth: str = "krasovsky") -> _F: ...
 def ideal_imu_batch(geo: _F, euler: _F, earth: str = "krasovsky") -> tuple[_F, _F, _F]: ...
+
+# ---- closed loop: crates/insloop-py/src/sim.rs ----
+SIM_CHANNELS: list[str]
+
+def scenario_resolve(text: str, source: str = "scenario") -> str:
+    """Validated scenario TOML text → the resolved scenario as TOML text."""
+
+def scenario_run(text: str, source: str = "scenario", run_index: int = 0) -> dict[str, Any]:
+    """{"t_s", "channels": {name: array}, "status": "ok" | kind | "interrupted",
+    "status_text", "status_t_s"}; Ctrl-C ends the run early with status
+    "interrupted" and what was recorded."""
 
 # --- flight (issue 5): crates/insloop-py/src/flight.rs ---
 

@@ -81,9 +81,17 @@ def main(args: argparse.Namespace) -> int:
     check_writable(Path(args.out).parent)  # before the work, not after
     n = int(round(args.hours * 3600.0 * args.rate_hz))
     block = max(1, int(np.ceil(n / MAX_SAMPLES)))
-    ds = imu.simulate_static(
-        args.preset, args.hours * 3600.0, args.rate_hz, seed=args.seed, run=args.run, block=block
-    )
+    from ._progress import busy, enabled
+
+    with busy("simulating the static IMU", enabled()):
+        ds = imu.simulate_static(
+            args.preset,
+            args.hours * 3600.0,
+            args.rate_hz,
+            seed=args.seed,
+            run=args.run,
+            block=block,
+        )
     unit = "rad_s" if args.sensor == "gyro" else "m_s2"
     axes = ("x", "y", "z") if args.axis == "all" else (args.axis,)
     rate = args.rate_hz / block

@@ -73,15 +73,18 @@ def main(args: argparse.Namespace) -> int:
             thermal = t
     if args.imu is not None:
         imu = args.imu
-    cal = calibrate(
-        thermal,
-        chamber,
-        profile=args.profile,
-        order=args.order,
-        positions=args.positions,
-        seed=args.seed,
-        imu=imu,
-    )
+    from ._progress import busy, enabled
+
+    with busy("calibrating", enabled()):
+        cal = calibrate(
+            thermal,
+            chamber,
+            profile=args.profile,
+            order=args.order,
+            positions=args.positions,
+            seed=args.seed,
+            imu=imu,
+        )
     print(cal.format())
     table = cal.save(out / f"thermal_calibration.{args.format}")
     print(f"  table -> {table}")
