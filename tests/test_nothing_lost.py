@@ -89,7 +89,12 @@ def test_ctrl_c_during_a_run_saves_the_record_and_exits_130(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
     )
-    time.sleep(8.0)  # start-up (imports) on a loaded machine, then flying
+    # The output folder is made after start-up (imports, scenario checks),
+    # just before flying; then give the run time to be well under way.
+    deadline = time.monotonic() + 120
+    while not out.exists() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    time.sleep(3.0)
     assert p.poll() is None, p.communicate()
     t0 = time.monotonic()
     p.send_signal(signal.SIGINT)

@@ -67,7 +67,11 @@ def _one_line_warnings() -> None:
 
 def main(argv: list[str] | None = None) -> int:
     _one_line_warnings()
-    parser = build_parser()
+    try:
+        parser = build_parser()
+    except KeyboardInterrupt:  # Ctrl-C while the commands are imported
+        print("insloop: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     argv = sys.argv[1:] if argv is None else list(argv)
     if not argv or argv[0].startswith("-") and argv[0] not in ("-h", "--help", "--version"):
         # No sub-command: the main job, with any options given.

@@ -133,7 +133,7 @@ impl FlightConfig {
         if i.lat_deg.is_nan() || i.lat_deg.abs() >= 89.0 {
             return Err(Error::config("initial.lat_deg", "must be within ±89°"));
         }
-        if !(i.lon_deg.abs() <= 180.0) {
+        if i.lon_deg.is_nan() || i.lon_deg.abs() > 180.0 {
             return Err(Error::config(
                 "initial.lon_deg",
                 format!("{} must be within ±180° (it is not wrapped)", i.lon_deg),

@@ -116,7 +116,7 @@ impl MissionConfig {
                 }
             }
             if let Some(lon) = w.lon_deg {
-                if !(lon.abs() <= 180.0) {
+                if lon.is_nan() || lon.abs() > 180.0 {
                     return Err(Error::config(
                         format!("{k}.lon_deg"),
                         format!("{lon} must be within ±180° (it is not wrapped)"),

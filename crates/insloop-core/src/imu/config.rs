@@ -609,7 +609,7 @@ impl Raw<'_> {
             (&gm_sigma, self.gm.2),
             (&random_walk, self.rw.2),
         ] {
-            if let Some(x) = v.iter().find(|x| !(x.abs() <= limit)) {
+            if let Some(x) = v.iter().find(|x| x.is_nan() || x.abs() > limit) {
                 return Err(Error::config(
                     k(n),
                     format!(
@@ -622,7 +622,7 @@ impl Raw<'_> {
             .scale
             .get::<3>(&k("scale_factor_ppm"))?
             .iter()
-            .find(|x| !(x.abs() < 1e6))
+            .find(|x| x.abs() >= 1e6)
         {
             return Err(Error::config(
                 k("scale_factor_ppm"),

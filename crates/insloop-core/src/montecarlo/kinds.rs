@@ -257,7 +257,9 @@ impl StationaryBias {
                 });
                 return Ok(out);
             }
-            if k as usize % crate::interrupt::CHECK_EVERY == 0 && crate::interrupt::requested() {
+            if (k as usize).is_multiple_of(crate::interrupt::CHECK_EVERY)
+                && crate::interrupt::requested()
+            {
                 out.status = Some(RunStatus::Interrupted { t_s: t });
                 return Ok(out);
             }
