@@ -80,11 +80,9 @@ def scenario_hash(ds: xr.Dataset) -> str:
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
-def apply(ds: xr.Dataset) -> xr.Dataset:
-    """A copy of `ds` with CF attributes on every variable and the file."""
-    from . import __version__
-
-    ds = ds.copy()
+def apply_variables(ds: xr.Dataset) -> xr.Dataset:
+    """CF attributes on every variable of `ds`, in place (units, standard
+    names, the time axis); returns `ds`."""
     for name in list(ds.variables):
         attrs = dict(ds[name].attrs)
         if "units" in attrs:
@@ -102,6 +100,14 @@ def apply(ds: xr.Dataset) -> xr.Dataset:
                 "long_name": "time since the start of the run",
             }
         )
+    return ds
+
+
+def apply(ds: xr.Dataset) -> xr.Dataset:
+    """A copy of `ds` with CF attributes on every variable and the file."""
+    from . import __version__
+
+    ds = apply_variables(ds.copy())
     ds.attrs.update(
         {
             "Conventions": CONVENTIONS,

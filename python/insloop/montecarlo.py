@@ -38,7 +38,7 @@ import xarray as xr
 
 from . import _core
 from .atomic import write_bytes
-from .cf import to_netcdf
+from .cf import apply_variables, to_netcdf
 from .errors import ConfigError, InputError
 from .names import VARIABLES
 from .scenario_merge import deep_merge
@@ -505,7 +505,7 @@ def _dataset(
             per_run = xr.concat(parts, dim="run").sortby("run")
             per_run.attrs = {}
             ds = xr.merge([ds, per_run], combine_attrs="override")
-    return ds
+    return apply_variables(ds)
 
 
 def failures_table(ds: xr.Dataset):

@@ -33,7 +33,9 @@ def make_dataset(
         data_vars, coords={"t_s": ("t_s", np.asarray(t_s, dtype=np.float64), {"units": "s"})}
     )
     ds.attrs.update({k: _attr(v) for k, v in attrs.items()})
-    return ds
+    from .cf import apply_variables
+
+    return apply_variables(ds)
 
 
 def warm_up() -> None:
