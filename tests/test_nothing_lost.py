@@ -341,6 +341,11 @@ def test_static_log_reading_the_earth_rate_in_deg_s_is_detected():
         c[f"gyro_{ax}_rad_s"] = np.degrees(c[f"gyro_{ax}_rad_s"])
     with pytest.raises(InputError, match="57.3 × the Earth rate"):
         insloop.replay(c, d.init)
+    # A consumer gyro's bias of the same size points anywhere, not along the
+    # Earth's axis: accepted (here along body x, 90° from the vertical).
+    c = dict(d.imu("rates"))
+    c["gyro_x_rad_s"] = c["gyro_x_rad_s"] + np.degrees(7.292115e-5)
+    insloop.replay(c, d.init)
 
 
 def test_a_trailing_blank_line_in_a_csv_is_accepted(tmp_path, turn):

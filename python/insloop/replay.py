@@ -168,7 +168,7 @@ def read_imu(imu: Any) -> ImuLog:
         raise InputError(
             f"{src}: columns {wanted[0]}..{wanted[2]}: median rate {wmed:.3g} rad/s; values in deg/s? rad/s expected"
         )
-    _check_gyro_units(src, f"{wanted[0]}..{wanted[2]}", w, f, float(t[-1] - t[0]), med)
+    _check_gyro_units(src, f"{wanted[0]}..{wanted[2]}", w, f, med)
     # Single impossible rows (a corrupted sample): beyond any IMU's range.
     # Per interval for increments: |Δθ| ≤ 1 rad keeps the rotation-vector
     # algorithm inside its domain; 100 rad/s and 2000 m/s² bound real sensors.
@@ -195,9 +195,7 @@ OMEGA_E = 7.292115e-5
 DEG = np.pi / 180.0
 
 
-def _check_gyro_units(
-    src: str, cols: str, w: np.ndarray, f: np.ndarray, span_s: float, dt: float
-) -> None:
+def _check_gyro_units(src: str, cols: str, w: np.ndarray, f: np.ndarray, dt: float) -> None:
     """Gyro rates in deg/s under rad/s names, which a median rate test misses
     when the log turns gently. Three physical tests (README, "Replay"):
 
@@ -205,8 +203,8 @@ def _check_gyro_units(
        (from the accelerometers, a_c = sqrt(|f|² − g²) when |f| > 1.03 g) moves
        at V = a_c / ω. A median V below 2 m/s that becomes 2–500 m/s with the
        rates divided by 57.3 means the rates are in deg/s;
-    2. a static log (|f| steady within 0.05 m/s² over ≥ 10 s): a mean gyro
-       vector of 57.3 × the Earth rate (±20 %) is the Earth rate in deg/s;
+    2. a static log: see :func:`_check_static_earth_rate` (needs the
+       latitude, so it runs once the initial state is read);
     3. the 99.9th percentile of |ω| above 10 rad/s (573 °/s): beyond what
        aircraft turn at, a deg/s log of ordinary manoeuvres.
     """
@@ -222,20 +220,35 @@ def _check_gyro_units(
                 f"rate gives a speed of {v:.3g} m/s ({v / DEG:.3g} m/s if the rates were deg/s); "
                 "values in deg/s? rad/s expected"
             )
-    # 2. A static log: the gyros read the Earth rate.
-    if span_s >= 10.0 and float(np.std(f)) < 0.05:
-        ratio = float(np.median(w)) / (OMEGA_E / DEG)
-        if 0.8 <= ratio <= 1.2:
-            raise InputError(
-                f"{src}: columns {cols}: a static log whose gyros read {np.median(w):.4g}, "
-                f"57.3 × the Earth rate ({OMEGA_E:.4g} rad/s); values in deg/s? rad/s expected"
-            )
     # 3. Rates no aircraft turns at.
     p999 = float(np.percentile(w, 99.9))
     if p999 > 10.0:
         raise InputError(
             f"{src}: columns {cols}: 99.9th percentile rate {p999:.3g} rad/s ({p999 / DEG:.3g} °/s) is "
             "beyond what aircraft turn at; values in deg/s? rad/s expected"
+        )
+
+
+def _check_static_earth_rate(log: ImuLog, lat_deg: float) -> None:
+    """A static log (|f| steady within 0.05 m/s² over ≥ 10 s) whose mean
+    gyro vector is 57.3 × the Earth rate (±20 %) and at the Earth rate's
+    angle to the vertical (90° − latitude, within 5°) reads the Earth rate
+    in deg/s. The angle tells it from a large random gyro bias."""
+    per = np.median(np.diff(log.t_s)) if log.kind == "increments" else 1.0
+    w, f = log.a / per, log.b / per
+    fn = np.linalg.norm(f, axis=1)
+    if float(log.t_s[-1] - log.t_s[0]) < 10.0 or float(np.std(fn)) >= 0.05:
+        return
+    wm, fm = w.mean(axis=0), f.mean(axis=0)
+    ratio = float(np.linalg.norm(wm)) / (OMEGA_E / DEG)
+    cos = float(wm @ fm) / (np.linalg.norm(wm) * np.linalg.norm(fm) + 1e-300)
+    angle = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+    if 0.8 <= ratio <= 1.2 and abs(angle - (90.0 - lat_deg)) <= 5.0:
+        cols = "gyro_*_rad_s" if log.kind == "rates" else "dtheta_*_rad"
+        raise InputError(
+            f"{log.source}: columns {cols}: a static log whose gyros read {np.linalg.norm(wm):.4g} rad/s "
+            f"at {angle:.1f}° from the vertical: 57.3 × the Earth rate ({OMEGA_E:.4g} rad/s) at "
+            f"latitude {lat_deg:g}°; values in deg/s? rad/s expected"
         )
 
 
@@ -454,6 +467,7 @@ def replay(
     log = read_imu(imu)
     init_src = str(init) if isinstance(init, str | Path) else "init"
     ini = read_init(init)
+    _check_static_earth_rate(log, ini["lat_deg"])
     ref = read_truth(truth) if truth is not None else None
     t = log.t_s
     dt_med = float(np.median(np.diff(t)))
