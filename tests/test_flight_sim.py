@@ -79,10 +79,13 @@ def test_level_flight_and_mission(tmp_path: Path) -> None:
 
 
 def test_ground_impact_is_a_status(tmp_path: Path) -> None:
+    # A downdraft stronger than the climb performance (a waypoint below the
+    # ground is refused up front) sinks the aircraft into the ground.
     flight = {
         "ground_alt_m": 200.0,
+        "wind": {"vertical_m_s": -12.0},
         "mission": {
-            "waypoints": [{"north_m": 3000.0, "east_m": 0.0, "alt_m": 100.0, "airspeed_m_s": 25.0}]
+            "waypoints": [{"north_m": 3000.0, "east_m": 0.0, "alt_m": 300.0, "airspeed_m_s": 25.0}]
         },
     }
     r = insloop.run(truth_fed(tmp_path, flight, 300.0))

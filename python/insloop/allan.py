@@ -290,7 +290,10 @@ def plot(
     if title:
         ax.set_title(title)
     if path:
-        fig.savefig(path, dpi=120)
+        from .atomic import write_with
+
+        fmt = Path(path).suffix.lstrip(".").lower() or "png"
+        write_with(path, lambda tmp: fig.savefig(tmp, dpi=120, format=fmt))
     return fig
 
 

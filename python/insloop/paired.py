@@ -234,12 +234,17 @@ def paired_comparison(
         return job, run_metrics(res), stats, None
 
     with ThreadPoolExecutor(max_workers=max(1, threads)) as pool:
-        for (setting, name, _, k), m, st, why in pool.map(one, jobs):
-            if m is None:
-                out.failures.append(Failure(setting, name, k, s, str(why)))
-            else:
-                out.metrics[setting][name][k] = m
-                out.stats[setting][name][k] = st
-            if progress:
-                progress(1)
+        try:
+            for (setting, name, _, k), m, st, why in pool.map(one, jobs):
+                if m is None:
+                    out.failures.append(Failure(setting, name, k, s, str(why)))
+                else:
+                    out.metrics[setting][name][k] = m
+                    out.stats[setting][name][k] = st
+                if progress:
+                    progress(1)
+        except KeyboardInterrupt:
+            # Flights not started are dropped; the running ones end on their own.
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
     return out

@@ -19,6 +19,7 @@ pub mod error;
 pub mod flight;
 pub mod imu;
 pub mod ins;
+pub mod interrupt;
 pub mod montecarlo;
 pub mod nav;
 pub mod navigator;

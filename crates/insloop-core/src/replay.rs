@@ -63,6 +63,8 @@ pub struct ReplayOutput {
     pub states: Vec<NavState>,
     /// Stepping stopped here; the states up to the last finite one are kept.
     pub diverged: Option<Divergence>,
+    /// Stopped on request (Ctrl-C) after the row at this time.
+    pub interrupted: Option<f64>,
 }
 
 /// Run the SINS over `log` whose row times are `t_s`. `vref`, if given, holds
@@ -141,6 +143,7 @@ pub fn replay(
         t_s: Vec::with_capacity(cap),
         states: Vec::with_capacity(cap),
         diverged: None,
+        interrupted: None,
     };
     out.t_s.push(t_init);
     out.states.push(init);
@@ -178,6 +181,10 @@ pub fn replay(
         if step % opt.every == 0 || k + 1 == n {
             out.t_s.push(t_s[k]);
             out.states.push(*nav.state());
+        }
+        if step % crate::interrupt::CHECK_EVERY == 0 && crate::interrupt::requested() {
+            out.interrupted = Some(t_s[k]);
+            return Ok(out);
         }
     }
     Ok(out)

@@ -7,6 +7,7 @@ mod convert;
 mod errors;
 mod flight;
 mod imu;
+mod interrupt;
 mod montecarlo;
 mod nav;
 mod sim;

@@ -26,7 +26,9 @@ fn thermal_arg(obj: Option<&Bound<'_, PyAny>>) -> PyResult<ThermalParams> {
         Some(o) if o.is_instance_of::<PyString>() => {
             ThermalParams::preset(&o.extract::<String>()?).map_err(to_py)
         }
-        Some(o) => ThermalParams::from_toml_value(py_to_toml("thermal", o)?, "thermal").map_err(to_py),
+        Some(o) => {
+            ThermalParams::from_toml_value(py_to_toml("thermal", o)?, "thermal").map_err(to_py)
+        }
     }
 }
 

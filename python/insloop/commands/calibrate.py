@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from ..atomic import check_writable
 from ..errors import ConfigError, InputError
 from ..thermal import PROFILES, calibrate
 
@@ -60,11 +61,11 @@ def _read_config(path: str) -> tuple[object, dict, object]:
         import tomllib
     except ModuleNotFoundError:  # Python 3.10
         import tomli as tomllib
+    from ..tables import read_text
+
     p = Path(path)
-    if not p.exists():
-        raise FileNotFoundError(2, "No such file", str(p))
     try:
-        doc = tomllib.loads(p.read_text(encoding="utf-8"))
+        doc = tomllib.loads(read_text(p))
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{p}: {exc}") from None
     unknown = set(doc) - {"thermal", "chamber", "imu"}
@@ -101,6 +102,7 @@ def _from_log(args: argparse.Namespace) -> int:
 
 
 def main(args: argparse.Namespace) -> int:
+    out = check_writable(args.out)  # before the work, not after
     if args.log:
         return _from_log(args)
     thermal: object = args.preset
@@ -112,18 +114,19 @@ def main(args: argparse.Namespace) -> int:
             thermal = t
     if args.imu is not None:
         imu = args.imu
-    cal = calibrate(
-        thermal,
-        chamber,
-        profile=args.profile,
-        order=args.order,
-        positions=args.positions,
-        seed=args.seed,
-        imu=imu,
-    )
+    from ._progress import busy, enabled
+
+    with busy("calibrating", enabled()):
+        cal = calibrate(
+            thermal,
+            chamber,
+            profile=args.profile,
+            order=args.order,
+            positions=args.positions,
+            seed=args.seed,
+            imu=imu,
+        )
     print(cal.format())
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     table = cal.save(out / f"thermal_calibration.{args.format}")
     print(f"  table -> {table}")
     if not args.no_plot:

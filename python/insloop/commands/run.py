@@ -14,17 +14,18 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 from pathlib import Path
 
-from tqdm import tqdm
-
 from .. import scenarios
+from ..atomic import check_writable, write_text
 from ..paired import SETTINGS, paired_comparison
 from ..report import html_table
-from ..sim import load_scenario
-from ._closed_loop import run_and_report
+from ..sim import SEED_LIMIT, _as_int, load_scenario
+from . import _progress
+from ._closed_loop import EXIT_INTERRUPTED, add_output_options, emit, run_and_report, say
 
 THESIS = ["thesis-no-tc", "thesis-tc"]
 DEFAULT_PAIRS = 50
@@ -52,7 +53,19 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--duration-s", type=float, help="override the flight duration, s")
     p.add_argument("--no-report", action="store_true", help="write the NetCDF results only")
+    add_output_options(p)
     p.set_defaults(func=main)
+
+
+def _finite(v):
+    """JSON has no NaN: non-finite numbers become null."""
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    if isinstance(v, dict):
+        return {k: _finite(x) for k, x in v.items()}
+    if isinstance(v, list | tuple):
+        return [_finite(x) for x in v]
+    return v
 
 
 def main(args: argparse.Namespace) -> int:
@@ -60,42 +73,42 @@ def main(args: argparse.Namespace) -> int:
     scs = [load_scenario(n) for n in names]
     over: dict = {}
     if args.seed is not None:
-        over["seed"] = args.seed
+        over["seed"] = _as_int("--seed", args.seed, 0, SEED_LIMIT)
     if args.duration_s is not None:
-        over["duration_s"] = args.duration_s
+        over["duration_s"] = float(args.duration_s)
     if over:
         scs = [s.with_overrides(over) for s in scs]
     if args.scenario is not None:
-        return run_and_report(
-            scs, Path(args.out), title=None, report=not args.no_report, stream=sys.stdout
-        )
-    if args.runs < 1:
-        print("insloop: error: --runs must be ≥ 1", file=sys.stderr)
-        return 2
+        return run_and_report(scs, Path(args.out), title=None, report=not args.no_report, args=args)
+    runs = _as_int("--runs", args.runs, 1, 100_000)
+    threads = _as_int("--threads", args.threads, 1, 4 * (os.cpu_count() or 1))
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    n_jobs = 2 * len(SETTINGS) * args.runs
-    with tqdm(
-        total=n_jobs, desc="paired flights", unit="run", disable=None, file=sys.stderr
-    ) as bar:
-        paired = paired_comparison(
-            scs[0], scs[1], args.runs, threads=args.threads, progress=bar.update
-        )
+    check_writable(out)
+    stream = emit(args)
+    show = _progress.enabled(getattr(args, "quiet", False))
+    try:
+        with _progress.bar(2 * len(SETTINGS) * runs, "paired flights", "run", show) as bar:
+            paired = paired_comparison(scs[0], scs[1], runs, threads=threads, progress=bar.update)
+    except KeyboardInterrupt:
+        print("insloop: interrupted (no pair summary written)", file=sys.stderr)
+        return EXIT_INTERRUPTED
     headers = ["setting", "metric", "median ratio", "90 % CI", "pairs"]
     rows = paired.table_rows()
-    print(
+    say(
+        stream,
         f"Paired comparison, {paired.runs} pairs (seed {paired.seed}, common random numbers): "
-        f"improvement ratio {paired.base} / {paired.treated} (> 1: compensation reduces the error)"
+        f"improvement ratio {paired.base} / {paired.treated} (> 1: compensation reduces the error)",
     )
-    widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(headers)]
-    print("  ".join(h.ljust(w) for h, w in zip(headers, widths, strict=True)))
-    for r in rows:
-        print("  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)))
-    for key, text in SETTINGS.items():
-        print(f"  {key.replace('_', ' ')}: {text.split('(', 1)[1].rstrip(')')}")
+    if stream is not None:
+        widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(headers)]
+        say(stream, "  ".join(h.ljust(w) for h, w in zip(headers, widths, strict=True)))
+        for r in rows:
+            say(stream, "  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)))
+        for key, text in SETTINGS.items():
+            say(stream, f"  {key.replace('_', ' ')}: {text.split('(', 1)[1].rstrip(')')}")
     for f in paired.failures:
         print(
-            f"  failed: {f.setting} {f.experiment} run {f.run} (seed {f.seed}): {f.reason}",
+            f"insloop: failed: {f.setting} {f.experiment} run {f.run} (seed {f.seed}): {f.reason}",
             file=sys.stderr,
         )
     summary = {
@@ -109,23 +122,23 @@ def main(args: argparse.Namespace) -> int:
         "thesis_table": paired.thesis_rows("closed_loop"),
         "failures": [f.__dict__ for f in paired.failures],
     }
-    (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n", encoding="utf-8")
-    print(f"summary: {out / 'summary.json'}")
-    table = html_table(headers, rows)
+    path = write_text(out / "summary.json", json.dumps(_finite(summary), indent=1) + "\n")
+    say(stream, f"summary: {path}")
     notes = [f"{k.replace('_', ' ')}: {v}" for k, v in SETTINGS.items()]
     code = run_and_report(
         scs,
         out,
         title="insloop: SINS accuracy with and without temperature compensation",
         report=not args.no_report,
-        stream=sys.stdout,
+        args=args,
         extra_tables=[
             (
                 f"Paired comparison: {paired.runs} pairs, median improvement ratio "
                 f"{paired.base} / {paired.treated} with 90 % bootstrap CI",
-                table,
+                html_table(headers, rows),
             )
         ],
         extra_notes=notes,
+        extra_json={"paired": _finite(summary)},
     )
     return 1 if paired.failures else code

@@ -36,11 +36,13 @@ def is_log(path: Any) -> bool:
 
 
 def write_text(path: str | Path, text: str) -> Path:
-    """The one place this package writes a text file (import manifest, TOML)."""
+    """The one place this package writes a text file (import manifest, TOML):
+    atomically, like every insloop output."""
+    from ..atomic import write_text as atomic_write_text
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(text, encoding="utf-8")
-    return path
+    return atomic_write_text(path, text)
 
 
 def _columns(s: Stream | None) -> dict[str, np.ndarray] | None:

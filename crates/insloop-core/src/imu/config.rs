@@ -618,6 +618,43 @@ impl Raw<'_> {
         let lsb_increment =
             non_negative(as_written(self.lsb_increment)?, &k(self.lsb_increment.key))?;
         let range = non_negative(scaled(self.range)?, &k(self.range.key))?;
+        // Values no sensor has (a bias of 1e18 mg) would end in a diverged
+        // run with no word why; refuse them here, naming the key. Bounds,
+        // orders above the worst consumer MEMS datasheets: 1 rad/s (≈ 2·10⁵
+        // °/h) for gyro error terms, 100 m/s² (≈ 10 g) for accelerometers.
+        let (limit, unit) = if self.g_sens.is_some() {
+            (1.0, "rad/s")
+        } else {
+            (100.0, "m/s²")
+        };
+        for (v, n) in [
+            (&bias, self.bias.key),
+            (&turn_on_sigma, self.turn_on.key),
+            (&white_density, self.white_rw.key),
+            (&bias_instability, self.bias_instability.key),
+            (&gm_sigma, self.gm_sigma.key),
+            (&random_walk, self.random_walk.key),
+        ] {
+            if let Some(x) = v.iter().find(|x| x.is_nan() || x.abs() > limit) {
+                return Err(Error::config(
+                    k(n),
+                    format!(
+                        "beyond any real sensor: {x:.3e} {unit} (per √Hz or √s for noise terms) > {limit} {unit}"
+                    ),
+                ));
+            }
+        }
+        if let Some(x) = self
+            .scale
+            .get::<3>(&k("scale_factor_ppm"))?
+            .iter()
+            .find(|x| x.abs() >= 1e6)
+        {
+            return Err(Error::config(
+                k("scale_factor_ppm"),
+                format!("{x} ppm: a scale error of 100 % or more is not a sensor"),
+            ));
+        }
         Ok(TriadParams {
             bias,
             turn_on_sigma,

@@ -239,6 +239,12 @@ impl StationaryBias {
                 }));
                 return Ok(out);
             }
+            if (k as usize).is_multiple_of(crate::interrupt::CHECK_EVERY)
+                && crate::interrupt::requested()
+            {
+                out.status = Some(RunStatus::Interrupted { t_s: t });
+                return Ok(out);
+            }
             if k % self.every == 0 {
                 if let Some(reason) = runaway(nav.state()) {
                     out.status = Some(RunStatus::Diverged(Divergence { t_s: t, reason }));

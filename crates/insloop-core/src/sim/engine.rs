@@ -60,7 +60,7 @@ impl Sim {
     /// stream keyed by (seed, run, name).
     pub fn new(scenario: &Scenario, run: u64) -> Result<Self> {
         let sc = scenario.for_run(run)?;
-        let flight = Flight::new(&sc.flight, sc.seed, run)?;
+        let flight = Flight::new(&sc.flight, sc.seed, run).map_err(|e| e.under("flight"))?;
         let earth = flight.earth;
         let dt = sc.flight.dt_s;
         let imu = Imu::new(&sc.imu, sc.rates.imu_hz, sc.seed, run)?;
@@ -157,6 +157,12 @@ impl Sim {
             if k % self.every == 0 {
                 let row = self.row();
                 self.push(&row, &mut out);
+            }
+            if k % crate::interrupt::CHECK_EVERY == 0 && crate::interrupt::requested() {
+                out.status = Some(RunStatus::Interrupted {
+                    t_s: k as f64 * self.dt,
+                });
+                return out;
             }
         }
         push_first(&mut first, &mut out);

@@ -14,6 +14,10 @@ pub enum RunStatus {
     },
     /// The SINS or the truth left its domain (NaN, runaway).
     Diverged(Divergence),
+    /// Stopped on request (Ctrl-C, [`crate::interrupt`]) at `t_s`.
+    Interrupted {
+        t_s: f64,
+    },
 }
 
 impl RunStatus {
@@ -21,12 +25,13 @@ impl RunStatus {
         matches!(self, Self::Ok)
     }
     /// Short machine-readable name: "ok", "ground_impact", "stall",
-    /// "loss_of_control", "diverged".
+    /// "loss_of_control", "diverged", "interrupted".
     pub fn name(&self) -> &str {
         match self {
             Self::Ok => "ok",
             Self::FlightEnded { kind, .. } => kind,
             Self::Diverged(_) => "diverged",
+            Self::Interrupted { .. } => "interrupted",
         }
     }
     /// When the run ended early (None for a complete run).
@@ -35,6 +40,7 @@ impl RunStatus {
             Self::Ok => None,
             Self::FlightEnded { t_s, .. } => Some(*t_s),
             Self::Diverged(d) => Some(d.t_s),
+            Self::Interrupted { t_s } => Some(*t_s),
         }
     }
     pub fn describe(&self) -> String {
@@ -42,6 +48,7 @@ impl RunStatus {
             Self::Ok => "ok".into(),
             Self::FlightEnded { kind, t_s } => format!("{kind} at t = {t_s:.2} s"),
             Self::Diverged(d) => d.to_string(),
+            Self::Interrupted { t_s } => format!("interrupted at t = {t_s:.2} s"),
         }
     }
 }

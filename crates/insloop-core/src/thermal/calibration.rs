@@ -36,7 +36,9 @@ pub fn calibrate_with(
 }
 
 /// Where the compensation table comes from.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum CompensationSource {
     /// Run the simulated thermal chamber on this IMU (the realistic case).

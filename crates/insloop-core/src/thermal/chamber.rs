@@ -42,7 +42,9 @@ use serde::{Deserialize, Serialize, Serializer};
 use std::ops::Deref;
 
 /// Temperature profile of the chamber.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum ChamberProfile {
     /// Hold each set-point for a dwell, then record every position.
