@@ -309,14 +309,15 @@ mod tests {
 
     #[test]
     fn row_values_follow_the_registry_order() {
-        // Each field set to its index: values() must read them back in order.
-        let mut r = Row::default();
-        r.true_lat_deg = 0.0;
-        r.airspeed_meas_m_s = (CHANNELS.len() - 1) as f64;
-        r.err_east_m = CHANNELS
-            .iter()
-            .position(|c| c.name == "err_east_m")
-            .unwrap() as f64;
+        // Fields set to their registry index: values() must read them back there.
+        let r = Row {
+            airspeed_meas_m_s: (CHANNELS.len() - 1) as f64,
+            err_east_m: CHANNELS
+                .iter()
+                .position(|c| c.name == "err_east_m")
+                .unwrap() as f64,
+            ..Row::default()
+        };
         let v = r.values();
         assert_eq!(v[CHANNELS.len() - 1], r.airspeed_meas_m_s);
         assert_eq!(v[r.err_east_m as usize], r.err_east_m);
