@@ -11,6 +11,7 @@ import pytest
 
 import insloop
 from insloop import _core, names
+from insloop.cf import cf_units
 from insloop.result import make_dataset
 
 # DESIGN.md §8, "Result datasets": the groups and their variables, verbatim.
@@ -105,7 +106,9 @@ def test_a_run_records_exactly_the_registry_in_order():
     stats = [c["name"] for c in _core.channels() if c["group"] == "statistic"]
     assert all(s in ds.attrs for s in stats)
     for v in row:
-        assert ds[v].attrs["units"] == names.VARIABLES[v][0]
+        # The registry's unit, in its CF spelling (insloop.cf).
+        assert ds[v].attrs["units"] == cf_units(v, names.VARIABLES[v][0])
+        assert ds[v].attrs["long_name"] == names.VARIABLES[v][1]
 
 
 def test_a_run_records_the_registry_meaning_of_each_channel():

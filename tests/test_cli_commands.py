@@ -15,7 +15,8 @@ from insloop import cli
 def test_every_command_is_registered() -> None:
     parser = cli.build_parser()
     sub = next(a for a in parser._actions if a.dest == "command")
-    assert list(sub.choices) == cli.COMMANDS
+    # Module import_ (a Python keyword) registers the command `import`.
+    assert list(sub.choices) == [c.rstrip("_") for c in cli.COMMANDS]
 
 
 def test_a_broken_command_module_is_reported(monkeypatch) -> None:

@@ -16,7 +16,8 @@ import insloop
 from insloop.tables import to_toml_text
 
 # Keys FlightConfig has that a scenario sets elsewhere (rates, top-level seed).
-SET_ELSEWHERE = ("dt_s", "seed", "run", "control_divisor")
+# Keys of the flight section that the scenario sets elsewhere (rates, seed).
+SET_ELSEWHERE = ("dt_s", "control_divisor")
 
 
 def truth_fed(

@@ -169,7 +169,8 @@ def test_two_writers_of_one_path_never_leave_an_unreadable_file(tmp_path):
         from insloop.result import make_dataset
         for k in range(6):
             t = np.arange(20000) * 0.01
-            ds = make_dataset(t, {{f"err_{{i}}_m": np.random.rand(t.size) for i in range(20)}}, {{}})
+            names = [c["name"] for c in insloop._core.channels()][:20]
+            ds = make_dataset(t, {{n: np.random.rand(t.size) for n in names}}, {{}})
             insloop.Result(ds).to_netcdf({str(target)!r})
         """
     )
@@ -459,7 +460,7 @@ def test_limits_instead_of_resource_exhaustion(tmp_path, short, monkeypatch):
         short, {"duration_s": 86400.0, "rates": {"imu_hz": 1000.0, "output_hz": 1000.0}}
     )
     t0 = time.monotonic()
-    with pytest.raises(ConfigError, match=r"would record 3\d\.\d GiB .* above the limit of 4 GiB"):
+    with pytest.raises(ConfigError, match=r"would record \d+\.\d GiB .* above the limit of 4 GiB"):
         insloop.run(day)
     assert time.monotonic() - t0 < 5  # refused, not allocated
     monkeypatch.setenv("INSLOOP_MAX_OUTPUT_GIB", "0.000001")

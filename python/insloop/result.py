@@ -46,7 +46,7 @@ def warm_up() -> None:
     before a long run, so saving its record after Ctrl-C is quick."""
     import netCDF4  # noqa: F401
 
-    make_dataset(np.zeros(1), {"x": np.zeros(1)}, {})
+    make_dataset(np.zeros(1), {"err_east_m": np.zeros(1)}, {})
 
 
 def _attr(v: Any) -> Any:

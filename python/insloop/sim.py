@@ -146,7 +146,7 @@ MAX_OUTPUT_GIB = 4.0
 def output_bytes(resolved: dict[str, Any]) -> int:
     """Bytes the record of a run takes: (channels + t_s) × rows × 8."""
     rows = int(float(resolved["duration_s"]) * float(resolved["rates"]["output_hz"])) + 2
-    return (len(_core.SIM_CHANNELS) + 1) * rows * 8
+    return (len(_core.channels()) + 1) * rows * 8
 
 
 def check_output_size(sc: Scenario) -> None:
@@ -162,7 +162,7 @@ def check_output_size(sc: Scenario) -> None:
         raise ConfigError(
             f"{sc.source}: the run would record {need / 2**30:.1f} GiB "
             f"(duration_s = {r['duration_s']:g} at rates.output_hz = {r['rates']['output_hz']:g}, "
-            f"{len(_core.SIM_CHANNELS) + 1} channels × 8 bytes), above the limit of {limit_gib:g} GiB; "
+            f"{len(_core.channels()) + 1} channels × 8 bytes), above the limit of {limit_gib:g} GiB; "
             "lower rates.output_hz or duration_s, or raise INSLOOP_MAX_OUTPUT_GIB"
         )
 
