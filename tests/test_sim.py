@@ -38,31 +38,54 @@ def test_insloop_run_without_arguments_is_the_thesis_comparison(thesis_run):
     assert "Sensor error statistics (thesis table)" in report
 
 
-def test_thesis_table_accelerometer_rows_against_the_thesis(thesis_run):
-    # DESIGN.md §2 (seed result table): uncompensated accel POST 0.014649 /
-    # 0.024414 / 0.012878 m/s², SIGMA 0.00473 / 0.00839 / 0.003967 m/s²;
-    # compensated SIGMA 0.00183 / 0.00153 / 0.00102 m/s²; MO 0.00049 m/s² in
-    # both columns (the non-thermal systematic part). Issue 4 allows ±25 %.
-    out, _ = thesis_run
-    t = insloop.thesis_table(
-        insloop.load_result(out / "thesis-no-tc.nc").dataset,
-        insloop.load_result(out / "thesis-tc.nc").dataset,
-        systematic="non_thermal",
+# DESIGN.md §2, the seed's result table (m/s², rad/s; per axis).
+THESIS_ACCEL = {
+    ("POST", "no compensation"): [0.014649, 0.024414, 0.012878],
+    ("SIGMA", "no compensation"): [0.00473, 0.00839, 0.003967],
+    ("SIGMA", "with compensation"): [0.00183, 0.00153, 0.00102],
+    ("MO", "no compensation"): [0.00049] * 3,
+    ("MO", "with compensation"): [0.00049] * 3,
+}
+THESIS_GYRO_POST = [2.4e-8, 2.7e-8, 5e-9]
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3, 4])
+def test_thesis_table_rows_against_the_thesis_for_several_seeds(seed):
+    # The issue asks for the accelerometer rows of both experiments within
+    # ±25 % of the thesis for any seed, as a consequence of the models: the
+    # preset has no thermal-gradient term, so compensation leaves POST ≈ 0
+    # (only the temperature sensor's noise remains, < 10 % of the range), MO is
+    # the same in both columns (the experiments differ only in compensation,
+    # same random streams), and SIGMA drops. Seeds 1-10 measured: worst
+    # deviations POST -14 %, SIGMA -19 % (y, no compensation), MO ±19 %.
+    recs = {
+        name: insloop.run(insloop.load_scenario(name, {"seed": seed})).dataset
+        for name in ("thesis-no-tc", "thesis-tc")
+    }
+    df = (
+        insloop.thesis_table(recs["thesis-no-tc"], recs["thesis-tc"], systematic="non_thermal")
+        .to_frame()
+        .sort_index()
     )
-    df = t.to_frame().sort_index()
-    post = df.loc[("accel", "POST"), "no compensation"].to_numpy(dtype=float)
-    sigma = df.loc[("accel", "SIGMA"), "no compensation"].to_numpy(dtype=float)
-    np.testing.assert_allclose(post, [0.014649, 0.024414, 0.012878], rtol=0.25)
-    np.testing.assert_allclose(sigma, [0.00473, 0.00839, 0.003967], rtol=0.25)
-    sigma_tc = df.loc[("accel", "SIGMA"), "with compensation"].to_numpy(dtype=float)
-    np.testing.assert_allclose(sigma_tc, [0.00183, 0.00153, 0.00102], rtol=0.25)
-    for col in ("no compensation", "with compensation"):
-        mo = df.loc[("accel", "MO"), col].to_numpy(dtype=float)
-        np.testing.assert_allclose(mo, 0.00049, rtol=0.25)
-    # Compensation removes the static (polynomial) part; the thermal-gradient
-    # part (∝ dT/dt) stays: measured 0.29-0.46 of the uncompensated range.
-    post_tc = df.loc[("accel", "POST"), "with compensation"].to_numpy(dtype=float)
-    assert (post_tc < 0.6 * post).all()
+
+    def row(sensor, stat, col):
+        return df.loc[(sensor, stat), col].to_numpy(dtype=float)
+
+    for (stat, col), want in THESIS_ACCEL.items():
+        np.testing.assert_allclose(
+            row("accel", stat, col), want, rtol=0.25, err_msg=f"{stat} {col}"
+        )
+    post = row("accel", "POST", "no compensation")
+    assert (row("accel", "POST", "with compensation") < 0.1 * post).all()
+    np.testing.assert_allclose(
+        row("accel", "MO", "with compensation"), row("accel", "MO", "no compensation"), rtol=1e-3
+    )
+    # Thesis improvement ×2.6 / ×5.5 / ×3.9; measured ×2.4-2.5 / ×4.4-4.5 / ×3.4-3.6.
+    ratio = row("accel", "SIGMA", "no compensation") / row("accel", "SIGMA", "with compensation")
+    np.testing.assert_allclose(ratio, [2.6, 5.5, 3.9], rtol=0.25)
+    # Gyro POST without compensation reproduces (no thermal gyro scale factor
+    # in the preset); the other gyro rows cannot (docs/architecture.md).
+    np.testing.assert_allclose(row("gyro", "POST", "no compensation"), THESIS_GYRO_POST, rtol=0.25)
 
 
 def test_same_seed_same_numbers_other_seed_other_numbers():

@@ -60,7 +60,10 @@ fn ar1_thesis_values_give_the_thesis_c_and_d() {
     // Estimates: d̂ = lag-1 autocorrelation (s.e. ≈ 1/√N), Ĉ = σ̂·√(1 − d̂²)
     // with σ̂² the sample variance (relative s.e. of σ̂² ≈ √(2/N) for d ≈ 0).
     let n = 400_000;
-    let c = ImuConfig::preset("thesis").unwrap();
+    // The preset's extra accelerometer white noise (fitted to the compensated
+    // SIGMA row, presets.rs) is off: this checks the seed's AR(1) alone.
+    let mut c = ImuConfig::preset("thesis").unwrap();
+    c.accel.noise_density_ug_rt_hz = Axes::One(0.0);
     let [g, a] = record(&c, 100.0, n, 11, 0);
     let se_d = 1.0 / (n as f64).sqrt();
     let se_var = (2.0 / n as f64).sqrt();

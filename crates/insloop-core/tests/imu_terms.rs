@@ -60,6 +60,7 @@ fn thesis_biases_are_the_seed_values() {
     let mut c = ImuConfig::preset("thesis").unwrap();
     c.gyro.ar1_c_rad_s = Axes::One(0.0);
     c.accel.ar1_c_m_s2 = Axes::One(0.0);
+    c.accel.noise_density_ug_rt_hz = Axes::One(0.0);
     let o = imu(&c).step_rates(&V3::zeros(), &V3::zeros(), &NONE);
     close(&o.gyro_err, &V3::zeros(), 1e-18);
     close(&o.accel_err, &V3::repeat(0.00049), 1e-17);

@@ -101,6 +101,17 @@ fn thesis() -> ImuConfig {
             // Seed: v(n) = C·χ(n) + d·v(n−1), C = 0.003 m/s², d = 1.5e-7.
             ar1_c_m_s2: a(0.003),
             ar1_d: a(1.5e-7),
+            // Fitted to one row (docs/arch-thermal.md, "`thesis` preset"): the
+            // seed's AR(1) alone gives σ of 1-s means C/√100 = 0.0003 m/s², but
+            // the thesis's compensated SIGMA is 0.00183 / 0.00153 / 0.00102
+            // m/s². A zero-mean, non-thermal white noise of density
+            // N = √(SIGMA_tc² − 0.0003²) (1-s mean σ = N/√1 s) supplies it
+            // without touching MO or POST: 184 / 153 / 99 µg/√Hz, the consumer
+            // MEMS class (BMI088 data sheet: 175 µg/√Hz).
+            noise_density_ug_rt_hz: Axes::from(
+                [0.00183_f64, 0.00153, 0.00102]
+                    .map(|s| (s * s - 0.0003 * 0.0003).sqrt() / (G0 * 1e-6)),
+            ),
             ..AccelConfig::default()
         },
         ..ImuConfig::default()

@@ -102,8 +102,9 @@ impl ThermalConfig {
     /// over that flight is 7.014 °C, so c1 = POST / 7.014 °C. c1 ≈ 2e-3 m/s²/°C
     /// ≈ 0.2 mg/°C is typical of MEMS accelerometers (Bosch BMI088 datasheet:
     /// offset TCO ≤ 0.2 mg/K); the gyro figures are navigation grade
-    /// (≈ 7e-4 °/h/°C). Scale factor 5 ppm/°C on every axis (it adds ~3 % to the
-    /// z range through g).
+    /// (≈ 7e-4 °/h/°C). Accelerometer scale factor 5 ppm/°C on every axis (it
+    /// adds ~3 % to the z range through g); no gyro thermal scale factor and
+    /// no thermal-gradient term (docs/arch-thermal.md, "`thesis` preset").
     pub fn thesis() -> Self {
         let post_a = [0.014_649, 0.024_414, 0.012_878];
         let post_g = [2.4e-8, 2.7e-8, 5e-9];
@@ -129,18 +130,21 @@ impl ThermalConfig {
             accel: AccelThermalConfig {
                 bias_poly_m_s2_per_c: post_a.map(poly),
                 scale_poly_ppm_per_c: [[5.0, 0.0, 0.0]; 3],
-                // Thermal-gradient bias (∝ dT/dt), the part a static
-                // polynomial calibration cannot remove: chosen so that the
-                // thesis scenario's compensated σ of 1-s means comes out at the
-                // thesis's 0.00183 / 0.00153 / 0.00102 m/s² (its warm-up has
-                // σ(dT/dt) ≈ 2.3e-3 °C/s); 0.76 m/s² per °C/s is 0.08 mg per
-                // °C/min, MEMS-typical.
-                dtdt_bias_m_s2_per_c_s: [-0.757, -0.629, -0.411],
+                // No thermal-gradient (∝ dT/dt) term: a static polynomial
+                // compensation cannot remove it, so any such term leaves a
+                // temperature-induced residual after compensation, against the
+                // thesis's POST = 0 with compensation (a term sized for the
+                // compensated SIGMA row left POST 0.004–0.008 m/s²).
+                dtdt_bias_m_s2_per_c_s: [0.0; 3],
                 hysteresis_m_s2: [0.0; 3],
             },
             gyro: GyroThermalConfig {
                 bias_poly_rad_s_per_c: post_g.map(poly),
-                scale_poly_ppm_per_c: [[5.0, 0.0, 0.0]; 3],
+                // No thermal gyro scale factor: the thesis's gyro POST
+                // (≤ 2.7e-8 rad/s) bounds it. In the thesis flight the body
+                // rates reach ~0.5 rad/s, so 5 ppm/°C over its ~7 °C range
+                // already gives a 2.5e-4 rad/s temperature-induced range.
+                scale_poly_ppm_per_c: [[0.0; 3]; 3],
                 dtdt_bias_rad_s_per_c_s: [0.0; 3],
                 hysteresis_rad_s: [0.0; 3],
             },
