@@ -7,6 +7,7 @@ inputs, launches runs and analyses results.
 from __future__ import annotations
 
 from . import _core, allan, imu, thermal
+from .error_budget import ErrorBudget, budget
 from .errors import ConfigError, InputError, InsloopError
 from .flight import (
     dryden_params,
@@ -28,6 +29,8 @@ __version__ = _core.__version__
 
 __all__ = [
     "ConfigError",
+    "ErrorBudget",
+    "budget",
     "InputError",
     "InsloopError",
     "Result",

@@ -28,6 +28,7 @@ COMMANDS = [
     "allan",
     "calibrate",
     "import_",
+    "budget",
 ]
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130

@@ -10,6 +10,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod aircraft;
+pub mod budget;
 pub mod attitude;
 pub mod control;
 pub mod earth;

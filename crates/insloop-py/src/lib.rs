@@ -2,6 +2,7 @@
 
 use pyo3::prelude::*;
 
+mod budget;
 mod compensate;
 mod errors;
 mod flight;
@@ -21,5 +22,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     thermal::register(m)?;
     montecarlo::register(m)?;
     compensate::register(m)?;
+    budget::register(m)?;
     Ok(())
 }
