@@ -80,8 +80,15 @@ def test_deterministic_sources_follow_the_single_flight():
     # Constant bias and initial errors are not random: the budget's mean error
     # must be the SINS error of the flight itself (the linearisation test of
     # the error model reached 0.1 %; 3 % allows for the SINS's integration).
+    # Rate-proportional errors (scale factor, misalignment) need the default
+    # 0.1-s step: with 1-s steps the body rate changes too much within a step
+    # in the roll-in to the turn (a 3 % gyro x scale factor: 457 m against the
+    # SINS's 615 m; 0.1 s: 612 m).
     for source, imu, extra in [
         ("constant_bias", {"accel": {"bias_mg": [1.0, -2.0, 0.0]}}, {}),
+        ("scale_factor", {"gyro": {"scale_factor_ppm": [30000.0, 0.0, 0.0]}}, {}),
+        ("misalignment", {"accel": {"misalignment_mrad": [0.0, 1.0, 0.0, 0.0, 0.0, 0.0]}}, {}),
+        ("misalignment", {"gyro": {"misalignment_mrad": [0.0, 0.0, 0.0, 0.0, 0.0, 5.0]}}, {}),
         ("initial_errors", {}, {"ins": {"init_attitude_error_deg": [0.5, 0.1, -0.1]}}),
     ]:
         sc = scenario(imu, **extra)

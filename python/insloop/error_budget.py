@@ -132,7 +132,7 @@ class ErrorBudget:
         return base64.b64encode(buf.getvalue()).decode()
 
 
-def budget(scenario: Scenario | str | Path, step_s: float = 1.0) -> ErrorBudget:
+def budget(scenario: Scenario | str | Path, step_s: float = 0.1) -> ErrorBudget:
     """Error budget of ``scenario`` (a Scenario, built-in name or TOML file):
     each IMU error source's contribution to the horizontal position, velocity
     and attitude error, final and RMS, with covariances propagated every

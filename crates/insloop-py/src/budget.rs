@@ -19,7 +19,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
 /// "series": {source: {metric: root second moment per sample}},
 /// "final_second_moment": {source: 9×9 nested list}}.
 #[pyfunction]
-#[pyo3(signature = (text, source = "scenario", step_s = 1.0))]
+#[pyo3(signature = (text, source = "scenario", step_s = 0.1))]
 fn scenario_budget<'py>(
     py: Python<'py>,
     text: &str,

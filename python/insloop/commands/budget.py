@@ -16,7 +16,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("scenario", help=f"built-in name ({', '.join(scenarios.names())}) or TOML file")
     p.add_argument("-o", "--out", default="out", help="output directory (default: out)")
     p.add_argument(
-        "--step-s", type=float, default=1.0, help="covariance propagation step, s (default 1)"
+        "--step-s", type=float, default=0.1, help="covariance propagation step, s (default 0.1)"
     )
     p.set_defaults(func=main)
 
