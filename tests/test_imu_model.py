@@ -62,11 +62,14 @@ def test_thesis_bias_and_determinism():
     assert not np.array_equal(g1, g3)
     # Mean error → the thesis MO: accel 0.00049 m/s²; gyro 0 (the thesis's gyro
     # MO 7.2717e-5 rad/s is the Earth rate, not a bias: see imu/presets.rs).
-    # Noise s.d. ≈ C (d ≈ 0): s.e. of the mean = C/√n; allow 4 s.e.
+    # Gyro noise s.d. ≈ C (d ≈ 0): s.e. of the mean = C/√n; allow 4 s.e. The
+    # accelerometers add white noise whose 1-s means have the thesis's
+    # compensated SIGMA with the AR(1) (presets.rs): per-sample s.d. √100·SIGMA_tc.
     eg = (g1 - w).mean(axis=0)
     ea = (a1 - f).mean(axis=0)
     np.testing.assert_allclose(eg, 0.0, atol=4 * 0.00057 / np.sqrt(n))
-    np.testing.assert_allclose(ea, 0.00049, atol=4 * 0.003 / np.sqrt(n))
+    sd_a = 10.0 * np.array([0.00183, 0.00153, 0.00102])
+    assert (np.abs(ea - 0.00049) < 4 * sd_a / np.sqrt(n)).all(), ea
 
 
 def test_increments_are_rates_times_dt_without_quantisation():
