@@ -15,9 +15,10 @@
 //!   error m ← Φ m driven by the known input history; the input over a step
 //!   sits in the bias states (ḃ = 0 in F), so Φ gives the exact response to
 //!   an input held over the step;
-//! - random constants the model has no state for (the misalignments) by
-//!   sensitivity: the mean response x_j to a unit value of parameter j,
-//!   P = Σ σ_j² x_j x_jᵀ.
+//! - random constants that multiply the body rate or specific force (scale
+//!   factors, misalignments) by sensitivity: the mean response x_j to a unit
+//!   value of parameter j, P = Σ σ_j² x_j x_jᵀ, through the same input path
+//!   as their known parts.
 //!
 //! A source's contribution to a metric is the root of its second moment
 //! E[e²] = |m|² + tr P over the metric's components (horizontal: δr_E, δr_N;
@@ -451,8 +452,11 @@ pub fn error_budget(sc: &Scenario, step_s: f64) -> Result<BudgetResult> {
         covariance(&flown, ErrorModel::default(), p0, fixed),
     ));
 
-    // Scale factor: the constant part as a known input diag(u)·k, the
-    // random part as P0 of the scale-factor states.
+    // Scale factor: the constant part as a known input diag(u)·k; the random
+    // part by sensitivity (the response to a unit scale factor on each axis,
+    // weighted by σ²), the same input path: the model's s states would take
+    // ω_ib^b at the step ends, not over the step, which is less accurate in
+    // a roll-in (docs/arch-budget.md, "Step").
     let (kg, ka) = (V3::from(g.scale), V3::from(a.scale));
     let mut m = zero_moments(n);
     outer_add(
@@ -462,15 +466,17 @@ pub fn error_budget(sc: &Scenario, step_s: f64) -> Result<BudgetResult> {
         }),
         1.0,
     );
-    let model = ErrorModel::new(true, SensorNoise::default(), SensorNoise::default());
-    let (sg, sa) = (model.sg().unwrap(), model.sa().unwrap());
-    let mut p0 = DMatrix::zeros(model.dim(), model.dim());
     for i in 0..3 {
-        p0[(sg + i, sg + i)] = g.scale_sigma[i].powi(2);
-        p0[(sa + i, sa + i)] = a.scale_sigma[i].powi(2);
-    }
-    for (t, p) in m.iter_mut().zip(covariance(&flown, model, p0, fixed)) {
-        *t += p;
+        let mut e = V3::zeros();
+        e[i] = 1.0;
+        if g.scale_sigma[i] > 0.0 {
+            let h = means.run(&zero9, |_, s| (s.omega_ib_b.component_mul(&e), V3::zeros()));
+            outer_add(&mut m, &h, g.scale_sigma[i].powi(2));
+        }
+        if a.scale_sigma[i] > 0.0 {
+            let h = means.run(&zero9, |_, s| (V3::zeros(), s.f_b.component_mul(&e)));
+            outer_add(&mut m, &h, a.scale_sigma[i].powi(2));
+        }
     }
     moments.push(("scale_factor".into(), m));
 
