@@ -2,6 +2,7 @@
 
 use pyo3::prelude::*;
 
+mod budget;
 mod compensate;
 mod convert;
 mod errors;
@@ -23,5 +24,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     thermal::register(m)?;
     montecarlo::register(m)?;
     compensate::register(m)?;
+    budget::register(m)?;
     Ok(())
 }
