@@ -26,14 +26,21 @@ def test_insloop_run_without_arguments_is_the_thesis_comparison(thesis_run):
     no_tc = insloop.load_result(out / "thesis-no-tc.nc")
     tc = insloop.load_result(out / "thesis-tc.nc")
     assert no_tc.status == "ok" and tc.status == "ok"
-    # Compensation must show: the same flight, SINS position error clearly smaller.
-    h = {
-        k: np.sqrt(np.mean(r_.dataset.err_east_m.values**2 + r_.dataset.err_north_m.values**2))
-        for k, r_ in (("no", no_tc), ("tc", tc))
-    }
-    assert h["no"] > 1.5 * h["tc"], h
-    # and the printed summary says by how much
-    assert "horizontal position error RMS" in r.stdout and "ratio" in r.stdout
+    # Compensation must show, over the paired runs (not one seed): the 90 %
+    # bootstrap interval of the median horizontal-RMS ratio lies above 1 in
+    # both settings.
+    s = json.loads((out / "summary.json").read_text())
+    for setting in ("closed_loop", "same_path"):
+        f = next(
+            x
+            for x in s["figures"]
+            if x["setting"] == setting
+            and x["metric"] == "improvement_ratio_horizontal_position"
+            and x["statistic"] == "median_of_rms"
+        )
+        assert f["runs"] >= 45 and f["ci_low"] > 1.0, f
+    # and the printed summary says by how much, with its interval
+    assert "90 % CI" in r.stdout and "horizontal position" in r.stdout
     report = (out / "report.html").read_text()
     assert "Sensor error statistics (thesis table)" in report
 
