@@ -4,8 +4,8 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use insloop_core::earth::Earth;
-use insloop_core::replay::{replay, ImuLog, ReplayOptions};
 use insloop_core::ins::{Algorithm, VerticalChannel};
+use insloop_core::replay::{replay, ImuLog, ReplayOptions};
 use insloop_core::trajectory::{Trajectory, TrajectorySpec};
 use std::hint::black_box;
 

@@ -188,3 +188,61 @@ fn chamber_errors_name_the_key() {
     let e = c.params("chamber").unwrap_err().to_string();
     assert!(e.starts_with("chamber.positions"), "{e}");
 }
+
+/// The chamber's dwells use `ThermalStage::advance_ambient` (no error
+/// polynomials evaluated): it must leave exactly the state `step_ambient`
+/// leaves — model, sensor noise stream and hysteresis — or every calibration
+/// would change. Compared bit for bit on the outputs that follow, through
+/// heating and cooling (hysteresis switching) with sensor noise on.
+#[test]
+fn dwell_fast_path_leaves_the_same_state_as_full_steps() {
+    use insloop_core::thermal::ThermalStage;
+    let mut t = imu();
+    t.accel.hysteresis_m_s2 = [2e-3, -1e-3, 5e-4];
+    t.gyro.hysteresis_rad_s = [1e-5, 2e-5, -3e-5];
+    t.accel.dtdt_bias_m_s2_per_c_s = [1e-2, 0.0, -2e-2];
+    let p = tp(&t);
+    assert!(
+        p.sensor.noise_c > 0.0,
+        "the sensor noise stream must be exercised"
+    );
+    let dt = 0.01;
+    let mut fast = ThermalStage::new(&p, dt, 0.0, 7, 3).unwrap();
+    let mut full = ThermalStage::new(&p, dt, 0.0, 7, 3).unwrap();
+    for (air, n) in [
+        (-10.0, 30_000),
+        (50.0, 20_000),
+        (45.0, 5_000),
+        (48.0, 5_000),
+    ] {
+        for _ in 0..n {
+            fast.advance_ambient(air);
+            full.step_ambient(air);
+        }
+        for _ in 0..200 {
+            let (a, b) = (fast.step_ambient(air), full.step_ambient(air));
+            let bits = |o: &insloop_core::thermal::ThermalOutput| {
+                let q = &o.perturbation;
+                let mut v = vec![o.temp_c, o.dtdt_c_s, o.temp_meas_c];
+                for x in [
+                    q.accel_bias_m_s2,
+                    q.accel_scale,
+                    q.gyro_bias_rad_s,
+                    q.gyro_scale,
+                ] {
+                    v.extend(x.iter());
+                }
+                v.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+            };
+            assert_eq!(
+                bits(&a),
+                bits(&b),
+                "state differs after the dwell at {air} °C"
+            );
+        }
+    }
+    assert_eq!(
+        fast.errors.hysteresis_state().to_bits(),
+        full.errors.hysteresis_state().to_bits()
+    );
+}

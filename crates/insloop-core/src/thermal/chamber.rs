@@ -332,11 +332,19 @@ impl Chamber<'_> {
     /// Step the IMU's thermal state (and the IMU model's noise) without recording.
     fn dwell(&mut self, duration_s: f64, ambient_c: f64) {
         let n = (duration_s / self.dt).round() as usize;
-        for _ in 0..n {
-            let o = self.stage.step_ambient(ambient_c);
-            if let Source::Imu(imu) = &mut self.source {
-                // Slow noise (bias instability, random walk) keeps evolving.
-                imu.step_rates(&V3::zeros(), &V3::zeros(), &o.perturbation);
+        match &mut self.source {
+            // Nothing is recorded: only the thermal state needs to advance.
+            Source::White(_) => {
+                for _ in 0..n {
+                    self.stage.advance_ambient(ambient_c);
+                }
+            }
+            Source::Imu(imu) => {
+                for _ in 0..n {
+                    let o = self.stage.step_ambient(ambient_c);
+                    // Slow noise (bias instability, random walk) keeps evolving.
+                    imu.step_rates(&V3::zeros(), &V3::zeros(), &o.perturbation);
+                }
             }
         }
     }

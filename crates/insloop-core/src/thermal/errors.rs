@@ -180,10 +180,17 @@ impl ThermalErrors {
     /// The perturbation at true temperature `temp_c` and rate `dtdt_c_s`.
     #[inline]
     pub fn step(&mut self, temp_c: f64, dtdt_c_s: f64) -> SensorPerturbation {
+        self.advance(temp_c);
+        self.eval(temp_c, dtdt_c_s)
+    }
+
+    /// Update the hysteresis state to true temperature `temp_c` (the state
+    /// part of [`ThermalErrors::step`]).
+    #[inline]
+    pub fn advance(&mut self, temp_c: f64) {
         let dz = (temp_c - self.last_temp_c) * self.inv_half_width;
         self.z = (self.z + dz).clamp(-1.0, 1.0);
         self.last_temp_c = temp_c;
-        self.eval(temp_c, dtdt_c_s)
     }
 
     /// The perturbation at `temp_c` with the current hysteresis state (no update).

@@ -266,6 +266,17 @@ impl ThermalStage {
         self.finish(temp_c, dtdt_c_s)
     }
 
+    /// As [`ThermalStage::step_ambient`] when nothing reads the output (the
+    /// chamber's dwells): the same state afterwards — model, sensor (its noise
+    /// stream advances alike) and hysteresis — without evaluating the error
+    /// polynomials, which were most of a dwell's cost.
+    #[inline]
+    pub fn advance_ambient(&mut self, ambient_c: f64) {
+        let (temp_c, _) = self.model.step_ambient(ambient_c);
+        self.sensor.step(temp_c);
+        self.errors.advance(temp_c);
+    }
+
     #[inline]
     fn finish(&mut self, temp_c: f64, dtdt_c_s: f64) -> ThermalOutput {
         let temp_meas_c = self.sensor.step(temp_c);

@@ -1,0 +1,46 @@
+//! One closed-loop run of a scenario file, for profilers (callgrind, perf):
+//! `cargo build --release -p insloop-core --example profile_run` then
+//! `valgrind --tool=callgrind target/release/examples/profile_run SCENARIO.toml DURATION_S [RUNS]`.
+
+use insloop_core::sim::{run, Scenario};
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    if args.len() < 3 {
+        eprintln!("usage: profile_run SCENARIO.toml DURATION_S [RUNS]");
+        std::process::exit(2);
+    }
+    let text = std::fs::read_to_string(&args[1]).unwrap_or_else(|e| {
+        eprintln!("{}: {e}", args[1]);
+        std::process::exit(2)
+    });
+    let mut table: toml::Table = toml::from_str(&text).unwrap_or_else(|e| {
+        eprintln!("{}: {e}", args[1]);
+        std::process::exit(2)
+    });
+    let duration: f64 = args[2].parse().unwrap_or_else(|_| {
+        eprintln!("DURATION_S: not a number: {}", args[2]);
+        std::process::exit(2)
+    });
+    table.insert("duration_s".into(), toml::Value::Float(duration));
+    let runs: u64 = args.get(3).map_or(1, |s| s.parse().unwrap_or(1));
+    let sc = Scenario::from_table(table, &args[1]).unwrap_or_else(|e| {
+        eprintln!("{e}");
+        std::process::exit(2)
+    });
+    let t0 = std::time::Instant::now();
+    let mut steps = 0usize;
+    for k in 0..runs {
+        let out = run(&sc, k).unwrap_or_else(|e| {
+            eprintln!("{e}");
+            std::process::exit(1)
+        });
+        steps += sc.steps();
+        std::hint::black_box(out);
+    }
+    let dt = t0.elapsed().as_secs_f64();
+    println!(
+        "{runs} runs, {steps} steps, {dt:.3} s, {:.3} M steps/s",
+        steps as f64 / dt / 1e6
+    );
+}
