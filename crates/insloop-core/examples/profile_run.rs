@@ -1,7 +1,10 @@
 //! One closed-loop run of a scenario file, for profilers (callgrind, perf):
 //! `cargo build --release -p insloop-core --example profile_run` then
-//! `valgrind --tool=callgrind target/release/examples/profile_run SCENARIO.toml DURATION_S [RUNS]`.
+//! `valgrind --tool=callgrind target/release/examples/profile_run SCENARIO.toml DURATION_S [RUNS [mc]]`.
+//! With `mc` the runs go through the Monte Carlo batch (statistics and
+//! percentile histograms, one thread).
 
+use insloop_core::montecarlo::{run_batch, BatchConfig};
 use insloop_core::sim::{run, Scenario};
 
 fn main() {
@@ -29,6 +32,26 @@ fn main() {
         std::process::exit(2)
     });
     let t0 = std::time::Instant::now();
+    if args.get(4).is_some_and(|a| a == "mc") {
+        let cfg = BatchConfig {
+            seed: sc.seed,
+            threads: 1,
+            percentile_bins: 256,
+            store_runs: false,
+        };
+        let b = run_batch(|k| run(&sc, k), 0..runs, &cfg).unwrap_or_else(|e| {
+            eprintln!("{e}");
+            std::process::exit(1)
+        });
+        std::hint::black_box(b);
+        let dt = t0.elapsed().as_secs_f64();
+        let steps = sc.steps() as f64 * runs as f64;
+        println!(
+            "mc {runs} runs, {dt:.3} s, {:.3} M steps/s",
+            steps / dt / 1e6
+        );
+        return;
+    }
     let mut steps = 0usize;
     for k in 0..runs {
         let out = run(&sc, k).unwrap_or_else(|e| {

@@ -246,3 +246,62 @@ fn dwell_fast_path_leaves_the_same_state_as_full_steps() {
         full.errors.hysteresis_state().to_bits()
     );
 }
+
+/// `calibration = "unit"` (default): every run's chamber has its own noise
+/// streams, so run 3's table differs from run 0's — which is why a per-unit
+/// calibration cannot be shared between the runs of a Monte Carlo.
+/// `calibration = "type"`: every run gets run 0's table, bit for bit (made
+/// once per process, then from the cache); the IMU-model chamber refuses it.
+#[test]
+fn type_calibration_is_run_zeros_table_for_every_run() {
+    use insloop_core::imu::config::ImuConfig;
+    use insloop_core::thermal::{
+        CalibrationScope, ChamberSensor, CompensationConfig, CompensationSource,
+    };
+    let thermal = tp(&imu());
+    let cfg = |scope| CompensationConfig {
+        enabled: true,
+        source: CompensationSource::Chamber,
+        calibration: scope,
+        table: None,
+        chamber: small_chamber(),
+    };
+    let bits = |c: &insloop_core::thermal::Compensator| {
+        [-5.0, 20.0, 45.0]
+            .iter()
+            .flat_map(|&t| {
+                let (g, a) = c.estimates(t);
+                [g.bias, g.scale, a.bias, a.scale]
+                    .into_iter()
+                    .flat_map(|v| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>())
+            })
+            .collect::<Vec<u64>>()
+    };
+    let (unit, ty) = (cfg(CalibrationScope::Unit), cfg(CalibrationScope::Type));
+    let unit0 = bits(&unit.build(&thermal, 9, 0).unwrap());
+    let unit3 = bits(&unit.build(&thermal, 9, 3).unwrap());
+    assert_ne!(unit0, unit3, "per-unit chamber runs must differ");
+    for run in [0, 3, 0, 7] {
+        assert_eq!(
+            bits(&ty.build(&thermal, 9, run).unwrap()),
+            unit0,
+            "run {run}"
+        );
+    }
+    // Another seed is another type calibration.
+    assert_ne!(bits(&ty.build(&thermal, 10, 3).unwrap()), unit0);
+
+    let parsed: CompensationConfig =
+        toml::from_str("enabled = true\ncalibration = \"type\"").unwrap();
+    assert_eq!(parsed.calibration, CalibrationScope::Type);
+    assert!(toml::from_str::<CompensationConfig>("calibration = \"batch\"").is_err());
+
+    let imu_p = ImuConfig::preset("thesis").unwrap().params("imu").unwrap();
+    let e = ty
+        .params("compensation")
+        .unwrap()
+        .build_with(&thermal, ChamberSensor::Imu(&imu_p), 9, 0)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("compensation.calibration"), "{e}");
+}

@@ -207,6 +207,7 @@ fn val_thesis_chamber_calibration_cuts_thermal_accel_error_tenfold() {
     let comp_cfg = CompensationConfig {
         enabled: true,
         source: CompensationSource::Chamber,
+        calibration: Default::default(),
         table: None,
         chamber: ChamberConfig {
             order: 2,

@@ -12,6 +12,7 @@ use super::fit::{fit, CalibrationResult};
 use super::{join, ThermalParams};
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
+use std::sync::{Arc, Mutex};
 
 /// Run the chamber (white-noise sensor) and fit: the whole `insloop calibrate`.
 pub fn calibrate(
@@ -48,6 +49,24 @@ pub enum CompensationSource {
     Table,
 }
 
+/// Whose chamber run a `source = "chamber"` table comes from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CalibrationScope {
+    /// Every run is its own unit with its own chamber run: the chamber's noise
+    /// streams are keyed by (seed, run), so a Monte Carlo samples the
+    /// calibration error too. Such a table is needed once per run and cannot
+    /// be shared between runs.
+    #[default]
+    Unit,
+    /// One type calibration loaded into every unit (the chamber run of run 0,
+    /// streams (seed, 0)): computed once per process for a given seed, IMU
+    /// thermal model and chamber, then reused by every run (a Monte Carlo's
+    /// set-up cost drops to that of an uncompensated run). White-noise
+    /// chamber only: the IMU-model chamber measures one unit's own errors.
+    Type,
+}
+
 /// The scenario switch and the table's origin.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -55,6 +74,8 @@ pub struct CompensationConfig {
     /// The one switch of the thesis experiment: compensation on or off.
     pub enabled: bool,
     pub source: CompensationSource,
+    /// With `source = "chamber"`: per-unit (default) or one type calibration.
+    pub calibration: CalibrationScope,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub table: Option<CompensationTable>,
     pub chamber: ChamberConfig,
@@ -65,6 +86,7 @@ impl Default for CompensationConfig {
         Self {
             enabled: false,
             source: CompensationSource::Chamber,
+            calibration: CalibrationScope::Unit,
             table: None,
             chamber: ChamberConfig::default(),
         }
@@ -91,6 +113,7 @@ impl CompensationConfig {
         Ok(CompensationParams {
             enabled: self.enabled,
             source: self.source,
+            calibration: self.calibration,
             table,
             chamber: self.chamber.params(&join(prefix, "chamber"))?,
         })
@@ -112,6 +135,7 @@ impl CompensationConfig {
 pub struct CompensationParams {
     pub enabled: bool,
     pub source: CompensationSource,
+    pub calibration: CalibrationScope,
     /// Present when `source` is `Table` (validated).
     pub table: Option<CompensationTable>,
     pub chamber: ChamberParams,
@@ -142,10 +166,61 @@ impl CompensationParams {
             CompensationSource::Table => self.table.clone().ok_or_else(|| {
                 Error::config("compensation.table", "required when source = \"table\"")
             })?,
-            CompensationSource::Chamber => {
-                calibrate_with(thermal, &self.chamber, sensor, seed, run)?.table
-            }
+            CompensationSource::Chamber => match (self.calibration, sensor) {
+                (CalibrationScope::Unit, _) => {
+                    calibrate_with(thermal, &self.chamber, sensor, seed, run)?.table
+                }
+                (CalibrationScope::Type, ChamberSensor::White) => {
+                    return Ok(Compensator::new(
+                        &*type_table(thermal, &self.chamber, seed)?,
+                        true,
+                    ))
+                }
+                (CalibrationScope::Type, ChamberSensor::Imu(_)) => {
+                    return Err(Error::config(
+                        "compensation.calibration",
+                        "\"type\" needs the white-noise chamber (the IMU-model chamber \
+                         calibrates one unit: use \"unit\")",
+                    ))
+                }
+            },
         };
         Ok(Compensator::new(&table, true))
     }
+}
+
+/// Type calibrations made so far in this process, newest last: (seed, the
+/// thermal model and chamber they were made with, the table).
+type TypeCache = Vec<(u64, ThermalParams, ChamberParams, Arc<CompensationTable>)>;
+static TYPE_TABLES: Mutex<TypeCache> = Mutex::new(Vec::new());
+/// A few scenarios' worth (each entry is a few kB).
+const TYPE_CACHE_LEN: usize = 16;
+
+/// The type calibration of `thermal` in `chamber` for `seed`: the chamber run
+/// of run 0, from the cache when it has been made before in this process.
+/// The key is everything the table depends on — seed, thermal model and
+/// chamber, compared by value — so a hit returns the very table a fresh
+/// chamber run would (two threads missing at once both compute it, alike).
+fn type_table(
+    thermal: &ThermalParams,
+    chamber: &ChamberParams,
+    seed: u64,
+) -> Result<Arc<CompensationTable>> {
+    let lookup = |c: &TypeCache| {
+        c.iter()
+            .find(|(s, t, ch, _)| *s == seed && t == thermal && ch == chamber)
+            .map(|e| Arc::clone(&e.3))
+    };
+    if let Some(t) = lookup(&TYPE_TABLES.lock().unwrap_or_else(|e| e.into_inner())) {
+        return Ok(t);
+    }
+    let table = Arc::new(calibrate_with(thermal, chamber, ChamberSensor::White, seed, 0)?.table);
+    let mut c = TYPE_TABLES.lock().unwrap_or_else(|e| e.into_inner());
+    if lookup(&c).is_none() {
+        if c.len() == TYPE_CACHE_LEN {
+            c.remove(0);
+        }
+        c.push((seed, thermal.clone(), chamber.clone(), Arc::clone(&table)));
+    }
+    Ok(table)
 }

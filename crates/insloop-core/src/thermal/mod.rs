@@ -31,7 +31,8 @@ pub mod model;
 pub mod sensor;
 
 pub use calibration::{
-    calibrate, calibrate_with, CompensationConfig, CompensationParams, CompensationSource,
+    calibrate, calibrate_with, CalibrationScope, CompensationConfig, CompensationParams,
+    CompensationSource,
 };
 pub use chamber::{
     run_chamber, run_chamber_with, ChamberConfig, ChamberData, ChamberParams, ChamberProfile,

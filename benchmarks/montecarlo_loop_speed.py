@@ -1,0 +1,83 @@
+"""Monte Carlo of the closed loop against the single flight, same process.
+
+Every figure is a ratio to the single long flight measured here (so a loaded
+machine scales both alike):
+
+- the single 1 h `thesis-tc` flight (Rust loop, no xarray): steps per CPU-s;
+- the fixed cost of one run (set-up, chamber calibration): a 1 s flight,
+  as a fraction of a 10-minute flight;
+- `insloop.monte_carlo` of N x D s flights on 1 thread (statistics and
+  percentile histograms on, the defaults): steps per CPU-s, as a fraction of
+  the single flight's;
+- the same on 2 threads: wall-clock speed-up over 1 thread;
+- the 1000 x 1 h goal extrapolated from the 2-thread wall time;
+- peak RSS of this process.
+
+    python benchmarks/montecarlo_loop_speed.py [N_RUNS [DURATION_S]]
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import resource
+import sys
+import time
+
+import insloop
+from insloop import _core
+from insloop.scenarios import path as scenario_path
+
+HZ = 100.0
+
+
+def cpu_and_wall(fn) -> tuple[float, float]:
+    c0, w0 = time.process_time(), time.perf_counter()
+    fn()
+    return time.process_time() - c0, time.perf_counter() - w0
+
+
+def main() -> None:
+    n = int(sys.argv[1]) if len(sys.argv) > 1 else 16
+    dur = float(sys.argv[2]) if len(sys.argv) > 2 else 600.0
+    print(f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores")
+    text = open(scenario_path("thesis-tc")).read()
+
+    def flight(seconds: float) -> str:
+        return text.replace("duration_s = 1200.0", f"duration_s = {seconds}")
+
+    long = flight(3600.0)
+    cpu_long = min(cpu_and_wall(lambda: _core.scenario_run(long, "thesis-tc"))[0] for _ in range(2))
+    single = 3600.0 * HZ / cpu_long
+    print(f"single 1 h flight: {single / 1e6:.3f} M steps per CPU-s (the reference, 1.00)")
+
+    tiny = flight(1.0)
+    fixed = min(cpu_and_wall(lambda: _core.scenario_run(tiny, "thesis-tc"))[0] for _ in range(3))
+    ten_min = 600.0 * HZ / single + fixed
+    print(f"fixed cost per run: {fixed * 1e3:.1f} ms = {fixed / ten_min:.1%} of a 10-minute flight")
+
+    steps = n * dur * HZ
+    cfg = {"duration_s": dur}
+    cpu1, wall1 = cpu_and_wall(
+        lambda: insloop.monte_carlo("thesis-tc", n, config=cfg, threads=1, batch_size=n)
+    )
+    per_core = steps / cpu1
+    print(
+        f"monte_carlo {n} x {dur:.0f} s, 1 thread: {per_core / 1e6:.3f} M steps per CPU-s"
+        f" = {per_core / single:.2f} x single flight (wall {wall1:.1f} s)"
+    )
+    cpu2, wall2 = cpu_and_wall(
+        lambda: insloop.monte_carlo("thesis-tc", n, config=cfg, threads=2, batch_size=n)
+    )
+    print(
+        f"monte_carlo {n} x {dur:.0f} s, 2 threads: wall {wall2:.1f} s, speed-up {wall1 / wall2:.2f} x"
+        f" (CPU {cpu2:.1f} s)"
+    )
+    goal = 1000 * 3600 * HZ / (steps / wall2)
+    print(f"1000 x 1 h extrapolated from this 2-thread rate: {goal / 60:.1f} min (goal 3 min)")
+    rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(f"peak RSS of this process: {rss_mb:.0f} MB")
+
+
+if __name__ == "__main__":
+    main()
