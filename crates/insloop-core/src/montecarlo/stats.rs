@@ -201,6 +201,21 @@ fn bin_index(x: f64, e: i32) -> i64 {
     }
 }
 
+/// The smallest k ≥ 0 for which bins lo..=hi, coarsened by 2^k, number at
+/// most `bins`. Starts the search where it can first succeed: the count
+/// (hi>>k) − (lo>>k) + 1 is at least ((hi − lo)>>k) + 1, which still exceeds
+/// `bins` while (hi − lo) has more bits than bins − 1 shifted left by k
+/// (a one-step-at-a-time search from 0 took up to ~60 steps per new value).
+fn coarsening(lo: i64, hi: i64, bins: usize) -> u32 {
+    let bitlen = |v: u64| 64 - v.leading_zeros();
+    let d = hi.wrapping_sub(lo) as u64;
+    let mut k = bitlen(d).saturating_sub(bitlen(bins as u64 - 1));
+    while ((hi >> k) - (lo >> k) + 1) as usize > bins {
+        k += 1;
+    }
+    k
+}
+
 /// Percentile histogram of one channel at one time: bins of width 2^exp
 /// aligned on the absolute grid k·2^exp, at most `bins` of them. The width
 /// is the smallest power of two (≥ 2^-60·max|x|) for which the values span
@@ -259,13 +274,57 @@ impl Hist {
                 return;
             }
         }
-        let one = Hist {
-            exp: exp_floor(x),
-            lo: bin_index(x, exp_floor(x)),
-            counts: vec![1],
-            efloor: exp_floor(x),
-        };
-        self.merge(&one, bins);
+        self.add_slow(x, ef, bins);
+    }
+
+    /// `merge` with the one-value histogram of `x` (exponent `ef`), done in
+    /// place: the same integer steps without cloning the counts (this path
+    /// runs for every new extreme, i.e. for most values of the first runs).
+    fn add_slow(&mut self, x: f64, ef: i32, bins: usize) {
+        let ob = bin_index(x, ef);
+        if self.is_empty() {
+            *self = Hist {
+                exp: ef,
+                lo: ob,
+                counts: vec![1],
+                efloor: ef,
+            };
+            return;
+        }
+        let efloor = self.efloor.max(ef);
+        let e0 = self.exp.max(ef).max(efloor);
+        let shift = |v: i64, exp: i32, e: i32| v >> ((e - exp).max(0) as u32).min(63);
+        let (la, ha) = (shift(self.lo, self.exp, e0), shift(self.hi(), self.exp, e0));
+        let b0 = shift(ob, ef, e0);
+        let (lo, hi) = (la.min(b0), ha.max(b0));
+        let k = coarsening(lo, hi, bins);
+        let e = e0 + k as i32;
+        if e > self.exp {
+            // Coarsen in place: bin i goes to bin j ≤ i.
+            let k = ((e - self.exp) as u32).min(63);
+            let new_lo = self.lo >> k;
+            let new_len = ((self.hi() >> k) - new_lo + 1) as usize;
+            for i in 0..self.counts.len() {
+                let n = std::mem::take(&mut self.counts[i]);
+                self.counts[(((self.lo + i as i64) >> k) - new_lo) as usize] += n;
+            }
+            self.counts.truncate(new_len);
+            self.lo = new_lo;
+            self.exp = e;
+        }
+        let b = if e <= ef { ob } else { shift(ob, ef, e) };
+        if b < self.lo {
+            let (grow, len) = ((self.lo - b) as usize, self.counts.len());
+            self.counts.resize(len + grow, 0);
+            self.counts.copy_within(0..len, grow);
+            self.counts[..grow].fill(0);
+            self.lo = b;
+        } else if b > self.hi() {
+            let len = (b - self.lo + 1) as usize;
+            self.counts.resize(len, 0);
+        }
+        self.counts[(b - self.lo) as usize] += 1;
+        self.efloor = efloor;
     }
     pub fn merge(&mut self, o: &Hist, bins: usize) {
         if o.is_empty() {
@@ -285,10 +344,7 @@ impl Hist {
         let (la, ha) = at(self, e0);
         let (lb, hb) = at(o, e0);
         let (lo, hi) = (la.min(lb), ha.max(hb));
-        let mut k = 0u32;
-        while ((hi >> k) - (lo >> k) + 1) as usize > bins {
-            k += 1;
-        }
+        let k = coarsening(lo, hi, bins);
         let e = e0 + k as i32;
         let (la, ca) = self.rebinned(e);
         let (lb, cb) = o.rebinned(e);
@@ -446,6 +502,40 @@ impl Spread {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// `add` (its fast path and the in-place slow path) reaches exactly the
+    /// state `merge` with the one-value histogram defines, value after value:
+    /// growth on both sides, coarsening, zeros, sign changes, wide magnitudes.
+    #[test]
+    fn add_equals_merge_of_one_value() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for bins in [8usize, 9, 64, 256] {
+            for case in 0..40 {
+                let (mut a, mut m) = (Hist::default(), Hist::default());
+                for i in 0..300 {
+                    let x: f64 = match (case + i) % 7 {
+                        0 => 0.0,
+                        1 => rng.random_range(-1.0..1.0) * 10f64.powi(rng.random_range(-8..8)),
+                        2 => -(i as f64) * 0.37,
+                        3 => (i as f64).powi(3),
+                        _ => rng.random_range(-5.0..5.0) + case as f64,
+                    };
+                    a.add(x, bins);
+                    let e = exp_floor(x);
+                    let one = Hist {
+                        exp: e,
+                        lo: bin_index(x, e),
+                        counts: vec![1],
+                        efloor: e,
+                    };
+                    m.merge(&one, bins);
+                    assert_eq!(a, m, "bins {bins} case {case} value {i} = {x}");
+                    assert!(a.counts.len() <= bins);
+                }
+            }
+        }
+    }
 
     #[test]
     fn bin_index_is_floor() {
