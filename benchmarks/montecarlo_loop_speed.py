@@ -10,6 +10,7 @@ machine scales both alike):
   percentile histograms on, the defaults): steps per CPU-s, as a fraction of
   the single flight's;
 - the same on 2 threads: wall-clock speed-up over 1 thread;
+- the 1-thread Monte Carlo with one type calibration for every run;
 - the 1000 x 1 h goal extrapolated from the 2-thread wall time;
 - peak RSS of this process.
 
@@ -58,6 +59,8 @@ def main() -> None:
 
     steps = n * dur * HZ
     cfg = {"duration_s": dur}
+    # The first xarray dataset of a process imports its array back-ends (~1 s).
+    insloop.monte_carlo("thesis-tc", 1, config={"duration_s": 1.0}, threads=1)
     cpu1, wall1 = cpu_and_wall(
         lambda: insloop.monte_carlo("thesis-tc", n, config=cfg, threads=1, batch_size=n)
     )
@@ -72,6 +75,14 @@ def main() -> None:
     print(
         f"monte_carlo {n} x {dur:.0f} s, 2 threads: wall {wall2:.1f} s, speed-up {wall1 / wall2:.2f} x"
         f" (CPU {cpu2:.1f} s)"
+    )
+    typed = dict(cfg, compensation={"calibration": "type"})
+    cpu_t, _ = cpu_and_wall(
+        lambda: insloop.monte_carlo("thesis-tc", n, config=typed, threads=1, batch_size=n)
+    )
+    print(
+        f"  the same with compensation.calibration = 'type' (one chamber run, cached):"
+        f" {steps / cpu_t / 1e6:.3f} M steps per CPU-s = {steps / cpu_t / single:.2f} x single flight"
     )
     goal = 1000 * 3600 * HZ / (steps / wall2)
     print(f"1000 x 1 h extrapolated from this 2-thread rate: {goal / 60:.1f} min (goal 3 min)")

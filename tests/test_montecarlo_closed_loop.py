@@ -23,6 +23,25 @@ def test_scenario_runs_are_reproducible_across_threads_and_batches():
     assert float(a.err_north_m_std.values[-1]) > 0
 
 
+def test_type_calibration_is_one_table_and_keeps_results_reproducible():
+    # compensation.calibration = "type": every run gets the chamber table of
+    # run 0 (cached per process). A run then equals the same run of a
+    # one-run "unit" scenario only for run 0; threads and batches (which
+    # race for the cache) give the same bits.
+    cfg = {**SHORT, "compensation": {"calibration": "type"}}
+    a = insloop.monte_carlo("thesis-tc", runs=4, seed=8, config=cfg, threads=2, batch_size=3)
+    b = insloop.monte_carlo("thesis-tc", runs=4, seed=8, config=cfg, threads=1, batch_size=4)
+    u = insloop.monte_carlo("thesis-tc", runs=4, seed=8, config=SHORT, threads=2, batch_size=3)
+    for v in ("err_north_m_std", "err_east_m_mean", "cep50_m"):
+        np.testing.assert_array_equal(a[v].values, b[v].values, err_msg=v)
+    # Not the per-unit result: runs 1..3 were calibrated with run 0's chamber.
+    assert not np.array_equal(a.err_north_m_mean.values, u.err_north_m_mean.values)
+    sc = insloop.load_scenario("thesis-tc", {**cfg, "seed": 8})
+    one = insloop.run(sc, run_index=0).dataset
+    unit = insloop.run(insloop.load_scenario("thesis-tc", {**SHORT, "seed": 8}), run_index=0)
+    np.testing.assert_array_equal(one.err_north_m.values, unit.dataset.err_north_m.values)
+
+
 def test_dispersions_reach_the_monte_carlo(tmp_path):
     # A 10 m (1σ) initial east error dispersed per run: the Monte Carlo σ of
     # err_east_m at t = 0 is the sample σ of 40 draws — inside the 99.9 % χ²

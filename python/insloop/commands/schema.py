@@ -19,6 +19,7 @@ ENUMS = {
     ("ins", "vertical"): ["inertial", "fixed"],
     ("navigation", "source"): ["sins", "truth"],
     ("compensation", "source"): ["chamber", "truth", "table"],
+    ("compensation", "calibration"): ["unit", "type"],
     ("flight", "earth"): ["krasovsky", "wgs84", "pz90"],
     ("flight", "turbulence", "severity"): ["none", "light", "moderate", "severe"],
 }
