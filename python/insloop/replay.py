@@ -115,9 +115,10 @@ def read_imu(imu: Any) -> ImuLog:
     n = t.size
     if n < 2:
         raise InputError(f"{src}: {n} data row(s); at least 2 are needed")
-    data = np.column_stack([cols[c] for c in wanted])
-    for j, c in enumerate(["t_s", *wanted]):
-        v = t if j == 0 else data[:, j - 1]
+    # One pass per column on the contiguous columns (row-strided views of a
+    # stacked array made these checks cost more than the replay itself).
+    for c in ["t_s", *wanted]:
+        v = t if c == "t_s" else cols[c]
         bad = ~np.isfinite(v)
         if bad.any():
             i = int(np.argmax(bad))
@@ -145,11 +146,14 @@ def read_imu(imu: Any) -> ImuLog:
             f"{src}: {where(fmt, i)}, column 't_s': gap of {dt[i - 1]:.6g} s after t_s = {float(t[i - 1])!r} "
             f"(median interval {med:.6g} s); split the log or fill the gap"
         )
-    a, b = data[:, :3], data[:, 3:]
+    a = np.column_stack([cols[c] for c in wanted[:3]])
+    b = np.column_stack([cols[c] for c in wanted[3:]])
+    # Each magnitude once, reused by the unit and range checks below.
+    norm_a, norm_b = np.linalg.norm(a, axis=1), np.linalg.norm(b, axis=1)
     # Unit sanity: the specific-force magnitude of an aircraft or a bench IMU is
     # gravity-dominated (≈ 9.8 m/s^2; median between 2 and 50 m/s^2).
-    f = np.linalg.norm(b, axis=1) / (med if kind == "increments" else 1.0)
-    w = np.linalg.norm(a, axis=1) / (med if kind == "increments" else 1.0)
+    f = norm_b / (med if kind == "increments" else 1.0)
+    w = norm_a / (med if kind == "increments" else 1.0)
     fmed, wmed = float(np.median(f)), float(np.median(w))
     acc_cols = f"{wanted[3]}..{wanted[5]}"
     if 0.5 <= fmed <= 1.5:
@@ -174,12 +178,12 @@ def read_imu(imu: Any) -> ImuLog:
     # algorithm inside its domain; 100 rad/s and 2000 m/s² bound real sensors.
     per = np.diff(np.concatenate([[t[0] - med], t])) if kind == "increments" else np.ones(n)
     for vals, limit, cols_, unit in (
-        (np.linalg.norm(a, axis=1) / per, 100.0, wanted[:3], "rad/s"),
-        (np.linalg.norm(b, axis=1) / per, 2000.0, wanted[3:], "m/s^2"),
+        (norm_a / per, 100.0, wanted[:3], "rad/s"),
+        (norm_b / per, 2000.0, wanted[3:], "m/s^2"),
     ):
         bad = vals > limit
         if kind == "increments" and unit == "rad/s":
-            bad |= np.linalg.norm(a, axis=1) > 1.0
+            bad |= norm_a > 1.0
         if bad.any():
             i = int(np.argmax(bad))
             raise InputError(
@@ -187,7 +191,7 @@ def read_imu(imu: Any) -> ImuLog:
                 f"is beyond any IMU's range (limit {limit:g} {unit}); a corrupted row?"
             )
     ignored = sorted(names - {"t_s", *wanted})
-    return ImuLog(t, kind, np.ascontiguousarray(a), np.ascontiguousarray(b), src, ignored)
+    return ImuLog(t, kind, a, b, src, ignored)
 
 
 def read_init(init: Any, where_: str = "init") -> dict[str, float]:
