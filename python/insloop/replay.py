@@ -148,8 +148,13 @@ def read_imu(imu: Any) -> ImuLog:
         )
     a = np.column_stack([cols[c] for c in wanted[:3]])
     b = np.column_stack([cols[c] for c in wanted[3:]])
+
     # Each magnitude once, reused by the unit and range checks below.
-    norm_a, norm_b = np.linalg.norm(a, axis=1), np.linalg.norm(b, axis=1)
+    def norm(names: list[str]) -> np.ndarray:
+        x, y, z = (cols[c] for c in names)
+        return np.sqrt(x * x + y * y + z * z)
+
+    norm_a, norm_b = norm(wanted[:3]), norm(wanted[3:])
     # Unit sanity: the specific-force magnitude of an aircraft or a bench IMU is
     # gravity-dominated (≈ 9.8 m/s^2; median between 2 and 50 m/s^2).
     f = norm_b / (med if kind == "increments" else 1.0)
