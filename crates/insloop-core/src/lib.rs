@@ -10,8 +10,8 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod aircraft;
-pub mod budget;
 pub mod attitude;
+pub mod budget;
 pub mod control;
 pub mod earth;
 pub mod environment;

@@ -188,3 +188,120 @@ fn chamber_errors_name_the_key() {
     let e = c.params("chamber").unwrap_err().to_string();
     assert!(e.starts_with("chamber.positions"), "{e}");
 }
+
+/// The chamber's dwells use `ThermalStage::advance_ambient` (no error
+/// polynomials evaluated): it must leave exactly the state `step_ambient`
+/// leaves — model, sensor noise stream and hysteresis — or every calibration
+/// would change. Compared bit for bit on the outputs that follow, through
+/// heating and cooling (hysteresis switching) with sensor noise on.
+#[test]
+fn dwell_fast_path_leaves_the_same_state_as_full_steps() {
+    use insloop_core::thermal::ThermalStage;
+    let mut t = imu();
+    t.accel.hysteresis_m_s2 = [2e-3, -1e-3, 5e-4];
+    t.gyro.hysteresis_rad_s = [1e-5, 2e-5, -3e-5];
+    t.accel.dtdt_bias_m_s2_per_c_s = [1e-2, 0.0, -2e-2];
+    let p = tp(&t);
+    assert!(
+        p.sensor.noise_c > 0.0,
+        "the sensor noise stream must be exercised"
+    );
+    let dt = 0.01;
+    let mut fast = ThermalStage::new(&p, dt, 0.0, 7, 3).unwrap();
+    let mut full = ThermalStage::new(&p, dt, 0.0, 7, 3).unwrap();
+    for (air, n) in [
+        (-10.0, 30_000),
+        (50.0, 20_000),
+        (45.0, 5_000),
+        (48.0, 5_000),
+    ] {
+        for _ in 0..n {
+            fast.advance_ambient(air);
+            full.step_ambient(air);
+        }
+        for _ in 0..200 {
+            let (a, b) = (fast.step_ambient(air), full.step_ambient(air));
+            let bits = |o: &insloop_core::thermal::ThermalOutput| {
+                let q = &o.perturbation;
+                let mut v = vec![o.temp_c, o.dtdt_c_s, o.temp_meas_c];
+                for x in [
+                    q.accel_bias_m_s2,
+                    q.accel_scale,
+                    q.gyro_bias_rad_s,
+                    q.gyro_scale,
+                ] {
+                    v.extend(x.iter());
+                }
+                v.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+            };
+            assert_eq!(
+                bits(&a),
+                bits(&b),
+                "state differs after the dwell at {air} °C"
+            );
+        }
+    }
+    assert_eq!(
+        fast.errors.hysteresis_state().to_bits(),
+        full.errors.hysteresis_state().to_bits()
+    );
+}
+
+/// `calibration = "unit"` (default): every run's chamber has its own noise
+/// streams, so run 3's table differs from run 0's — which is why a per-unit
+/// calibration cannot be shared between the runs of a Monte Carlo.
+/// `calibration = "type"`: every run gets run 0's table, bit for bit (made
+/// once per process, then from the cache); the IMU-model chamber refuses it.
+#[test]
+fn type_calibration_is_run_zeros_table_for_every_run() {
+    use insloop_core::imu::config::ImuConfig;
+    use insloop_core::thermal::{
+        CalibrationScope, ChamberSensor, CompensationConfig, CompensationSource,
+    };
+    let thermal = tp(&imu());
+    let cfg = |scope| CompensationConfig {
+        enabled: true,
+        source: CompensationSource::Chamber,
+        calibration: scope,
+        table: None,
+        chamber: small_chamber(),
+    };
+    let bits = |c: &insloop_core::thermal::Compensator| {
+        [-5.0, 20.0, 45.0]
+            .iter()
+            .flat_map(|&t| {
+                let (g, a) = c.estimates(t);
+                [g.bias, g.scale, a.bias, a.scale]
+                    .into_iter()
+                    .flat_map(|v| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>())
+            })
+            .collect::<Vec<u64>>()
+    };
+    let (unit, ty) = (cfg(CalibrationScope::Unit), cfg(CalibrationScope::Type));
+    let unit0 = bits(&unit.build(&thermal, 9, 0).unwrap());
+    let unit3 = bits(&unit.build(&thermal, 9, 3).unwrap());
+    assert_ne!(unit0, unit3, "per-unit chamber runs must differ");
+    for run in [0, 3, 0, 7] {
+        assert_eq!(
+            bits(&ty.build(&thermal, 9, run).unwrap()),
+            unit0,
+            "run {run}"
+        );
+    }
+    // Another seed is another type calibration.
+    assert_ne!(bits(&ty.build(&thermal, 10, 3).unwrap()), unit0);
+
+    let parsed: CompensationConfig =
+        toml::from_str("enabled = true\ncalibration = \"type\"").unwrap();
+    assert_eq!(parsed.calibration, CalibrationScope::Type);
+    assert!(toml::from_str::<CompensationConfig>("calibration = \"batch\"").is_err());
+
+    let imu_p = ImuConfig::preset("thesis").unwrap().params("imu").unwrap();
+    let e = ty
+        .params("compensation")
+        .unwrap()
+        .build_with(&thermal, ChamberSensor::Imu(&imu_p), 9, 0)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("compensation.calibration"), "{e}");
+}

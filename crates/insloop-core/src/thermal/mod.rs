@@ -31,7 +31,8 @@ pub mod model;
 pub mod sensor;
 
 pub use calibration::{
-    calibrate, calibrate_with, CompensationConfig, CompensationParams, CompensationSource,
+    calibrate, calibrate_with, CalibrationScope, CompensationConfig, CompensationParams,
+    CompensationSource,
 };
 pub use chamber::{
     run_chamber, run_chamber_with, ChamberConfig, ChamberData, ChamberParams, ChamberProfile,
@@ -268,6 +269,17 @@ impl ThermalStage {
     pub fn step_ambient(&mut self, ambient_c: f64) -> ThermalOutput {
         let (temp_c, dtdt_c_s) = self.model.step_ambient(ambient_c);
         self.finish(temp_c, dtdt_c_s)
+    }
+
+    /// As [`ThermalStage::step_ambient`] when nothing reads the output (the
+    /// chamber's dwells): the same state afterwards — model, sensor (its noise
+    /// stream advances alike) and hysteresis — without evaluating the error
+    /// polynomials, which were most of a dwell's cost.
+    #[inline]
+    pub fn advance_ambient(&mut self, ambient_c: f64) {
+        let (temp_c, _) = self.model.step_ambient(ambient_c);
+        self.sensor.step(temp_c);
+        self.errors.advance(temp_c);
     }
 
     #[inline]
