@@ -75,6 +75,9 @@ pub enum VerticalChannel {
     Inertial,
     /// Height and vertical velocity set to the reference every step.
     Fixed,
+    /// Free in the SINS, aided by the barometer: through the filter when
+    /// `navigation.filter = "ekf"`, else by the navigator's third-order loop.
+    Baro,
 }
 
 impl VerticalChannel {
@@ -82,9 +85,10 @@ impl VerticalChannel {
         match s {
             "inertial" => Ok(Self::Inertial),
             "fixed" => Ok(Self::Fixed),
+            "baro" => Ok(Self::Baro),
             _ => Err(Error::config(
                 "vertical",
-                format!("unknown vertical channel '{s}' (allowed: inertial, fixed)"),
+                format!("unknown vertical channel '{s}' (allowed: inertial, fixed, baro)"),
             )),
         }
     }
@@ -165,6 +169,12 @@ impl Ins {
         &self.state
     }
 
+    /// The state, for an external correction (an aiding filter's feedback).
+    #[inline]
+    pub fn state_mut(&mut self) -> &mut NavState {
+        &mut self.state
+    }
+
     /// A vertical reference at the current time: a `Fixed` channel takes its
     /// height and vertical velocity now and holds them until the next one;
     /// an `Inertial` channel ignores it.
@@ -213,7 +223,7 @@ impl Ins {
     #[inline]
     fn apply_vertical(&mut self) {
         match self.vertical {
-            VerticalChannel::Inertial => {}
+            VerticalChannel::Inertial | VerticalChannel::Baro => {}
             VerticalChannel::Fixed => {
                 self.state.alt_m = self.vref.alt_m;
                 self.state.v_n.z = self.vref.v_up_m_s;

@@ -7,8 +7,17 @@
 //! 2. [`Navigator::aid`] with whatever measurements arrived this step;
 //! 3. [`Navigator::output`]: the navigation input the autopilot reads next.
 //!
+//! With an error-state filter ([`filter::Ekf`], `navigation.filter = "ekf"`)
+//! `propagate` also removes the filter's sensor-error estimates from the IMU
+//! output before the SINS and propagates the covariance, and `aid` updates
+//! the filter with GNSS and barometer measurements and feeds the correction
+//! back into the SINS state. Without it the navigator is the free SINS,
+//! unchanged to the bit.
+//!
 //! The INS algorithm is the SINS's business ([`crate::ins`]): the loop only
 //! asks which sample form it integrates ([`Navigator::sample_form`]).
+
+pub mod filter;
 
 use crate::attitude::V3;
 use crate::control::NavInput;
@@ -41,6 +50,19 @@ pub struct Navigator {
     /// The last compensated IMU output as rates (rad/s, m/s²).
     rates: (V3, V3),
     airspeed_m_s: f64,
+    aiding: Option<Box<Aiding>>,
+}
+
+/// The filter and what it needs to use the measurements.
+#[derive(Clone, Debug)]
+pub struct Aiding {
+    pub ekf: filter::Ekf,
+    /// GNSS antenna lever arm, body FRD, m.
+    pub gnss_lever_b_m: V3,
+    /// Use the barometer's pressure altitude (vertical channel `baro`).
+    pub use_baro: bool,
+    /// Use GNSS updates.
+    pub use_gnss: bool,
 }
 
 impl Navigator {
@@ -54,7 +76,26 @@ impl Navigator {
             prev_rates: rates0,
             rates: rates0,
             airspeed_m_s: airspeed0_m_s,
+            aiding: None,
         }
+    }
+
+    /// The same navigator with an aiding filter.
+    pub fn with_aiding(mut self, aiding: Aiding) -> Self {
+        self.aiding = Some(Box::new(aiding));
+        self
+    }
+
+    /// The aiding filter, if any.
+    #[inline]
+    pub fn aiding(&self) -> Option<&Aiding> {
+        self.aiding.as_deref()
+    }
+
+    /// The aiding filter, if any (the recorder resets its NIS).
+    #[inline]
+    pub fn aiding_mut(&mut self) -> Option<&mut Aiding> {
+        self.aiding.as_deref_mut()
     }
 
     /// The IMU sample form the SINS integrates.
@@ -73,16 +114,27 @@ impl Navigator {
         match s.form {
             SampleForm::Increments => {
                 self.comp.apply_increments(temp_meas_c, dt, &mut a, &mut b);
+                if let Some(f) = &self.aiding {
+                    f.ekf.correct_imu(&mut a, &mut b, dt);
+                }
                 self.ins.step_increments(&a, &b, dt);
                 self.rates = (a / dt, b / dt);
             }
             SampleForm::Rates => {
                 self.comp.apply_rates(temp_meas_c, &mut a, &mut b);
+                if let Some(f) = &self.aiding {
+                    f.ekf.correct_imu(&mut a, &mut b, 1.0);
+                }
                 let (w0, f0) = self.prev_rates;
                 self.ins.step_rates(&w0, &f0, &a, &b, dt);
                 self.prev_rates = (a, b);
                 self.rates = (a, b);
             }
+        }
+        if let Some(f) = &mut self.aiding {
+            let (w, fb) = self.rates;
+            f.ekf
+                .accumulate(&self.ins.earth, self.ins.state(), &w, &fb, dt);
         }
     }
 
@@ -99,6 +151,23 @@ impl Navigator {
         }
         if let Some(v) = m.airspeed_m_s {
             self.airspeed_m_s = v;
+        }
+        if let Some(f) = &mut self.aiding {
+            let earth = self.ins.earth;
+            if let (true, Some(g)) = (f.use_gnss, &m.gnss) {
+                let lever = f.gnss_lever_b_m;
+                f.ekf.update_gnss(
+                    &earth,
+                    self.ins.state_mut(),
+                    &self.rates.0,
+                    &lever,
+                    g,
+                    m.t_s,
+                );
+            }
+            if let (true, Some(b)) = (f.use_baro, &m.baro) {
+                f.ekf.update_baro(&earth, self.ins.state_mut(), b, m.t_s);
+            }
         }
     }
 

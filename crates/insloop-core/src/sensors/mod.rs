@@ -65,8 +65,22 @@ pub struct HeightMeasurement {
 /// sensor this step).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Measurements {
+    /// Time of the step the measurements arrived at, s.
+    pub t_s: f64,
     pub airspeed_m_s: Option<f64>,
     pub height: Option<HeightMeasurement>,
+    pub gnss: Option<gnss::GnssMeasurement>,
+    pub baro: Option<baro::BaroMeasurement>,
+    pub mag: Option<magnetometer::MagMeasurement>,
+}
+
+/// The aiding sensors a scenario configures (scenario section `[sensors]`;
+/// an absent table: no such sensor).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SensorsConfig {
+    pub gnss: Option<gnss::GnssConfig>,
+    pub baro: Option<baro::BaroConfig>,
+    pub magnetometer: Option<magnetometer::MagnetometerConfig>,
 }
 
 /// The sensor suite of one run.
@@ -74,15 +88,52 @@ pub struct Measurements {
 pub struct Sensors {
     pub pitot: Pitot,
     pub height: HeightReference,
+    pub gnss: Option<gnss::Gnss>,
+    pub baro: Option<baro::Baro>,
+    pub magnetometer: Option<magnetometer::Magnetometer>,
 }
 
 impl Sensors {
+    /// The suite of run `run`: the pitot and height reference always, the
+    /// aiding sensors `cfg` configures, each on its own stream.
+    pub fn new(
+        pitot: Pitot,
+        cfg: &SensorsConfig,
+        dt_s: f64,
+        seed: u64,
+        run: u64,
+    ) -> crate::error::Result<Self> {
+        Ok(Self {
+            pitot,
+            height: HeightReference,
+            gnss: cfg
+                .gnss
+                .as_ref()
+                .map(|c| gnss::Gnss::new(c, dt_s, seed, run))
+                .transpose()?,
+            baro: cfg
+                .baro
+                .as_ref()
+                .map(|c| baro::Baro::new(c, dt_s, seed, run))
+                .transpose()?,
+            magnetometer: cfg
+                .magnetometer
+                .as_ref()
+                .map(|c| magnetometer::Magnetometer::new(c, dt_s, seed, run))
+                .transpose()?,
+        })
+    }
+
     /// Every sensor's reading at the end of step `k`.
     #[inline]
-    pub fn step(&mut self, _k: u64, truth: &SensorTruth) -> Measurements {
+    pub fn step(&mut self, k: u64, truth: &SensorTruth) -> Measurements {
         Measurements {
+            t_s: truth.t_s,
             airspeed_m_s: Some(self.pitot.step(truth)),
             height: Some(self.height.step(truth)),
+            gnss: self.gnss.as_mut().and_then(|g| g.step(k, truth)),
+            baro: self.baro.as_mut().and_then(|b| b.step(k, truth)),
+            mag: self.magnetometer.as_mut().and_then(|m| m.step(k, truth)),
         }
     }
 }

@@ -35,6 +35,9 @@ pub enum Group {
     AirData,
     /// Per-run statistics, constant along the record (`sim::stats`).
     Statistic,
+    /// The aiding filter's covariance, estimates and innovations (present
+    /// only when `navigation.filter = "ekf"`).
+    Filter,
 }
 
 impl Group {
@@ -51,6 +54,7 @@ impl Group {
             Self::Command => "command",
             Self::AirData => "air_data",
             Self::Statistic => "statistic",
+            Self::Filter => "filter",
         }
     }
 }
@@ -257,9 +261,47 @@ pub const STAT_CHANNELS: &[Channel] = &{
     ]
 };
 
-/// Every channel a closed-loop record can hold: the row, then the statistics.
+/// The filter channels (`navigation.filter = "ekf"` only), appended after
+/// the row channels in this order (`Sim::filter_row` fills them by index in
+/// the same order; `filter_row_matches_the_registry` checks the count).
+pub const FILTER_CHANNELS: &[Channel] = &{
+    const fn ch(name: &'static str, unit: &'static str, long_name: &'static str) -> Channel {
+        Channel {
+            name,
+            unit,
+            long_name,
+            group: Group::Filter,
+        }
+    }
+    [
+        ch("sd_east_m", "m", "filter 1-sigma of the position error, east"),
+        ch("sd_north_m", "m", "filter 1-sigma of the position error, north"),
+        ch("sd_up_m", "m", "filter 1-sigma of the position error, up"),
+        ch("sd_v_east_m_s", "m/s", "filter 1-sigma of the east velocity error"),
+        ch("sd_v_north_m_s", "m/s", "filter 1-sigma of the north velocity error"),
+        ch("sd_v_up_m_s", "m/s", "filter 1-sigma of the up velocity error"),
+        ch("sd_heading_deg", "deg", "filter 1-sigma of the heading error"),
+        ch("sd_pitch_deg", "deg", "filter 1-sigma of the pitch error"),
+        ch("sd_roll_deg", "deg", "filter 1-sigma of the roll error"),
+        ch("est_gyro_bias_x_rad_s", "rad/s", "estimated gyro bias (incl. Gauss-Markov parts), body x"),
+        ch("est_gyro_bias_y_rad_s", "rad/s", "estimated gyro bias (incl. Gauss-Markov parts), body y"),
+        ch("est_gyro_bias_z_rad_s", "rad/s", "estimated gyro bias (incl. Gauss-Markov parts), body z"),
+        ch("est_accel_bias_x_m_s2", "m/s^2", "estimated accelerometer bias (incl. Gauss-Markov parts), body x"),
+        ch("est_accel_bias_y_m_s2", "m/s^2", "estimated accelerometer bias (incl. Gauss-Markov parts), body y"),
+        ch("est_accel_bias_z_m_s2", "m/s^2", "estimated accelerometer bias (incl. Gauss-Markov parts), body z"),
+        ch("gnss_ok", "1", "GNSS receiver has a fix (1) or not (0)"),
+        ch("nis_gnss", "1", "normalised innovation squared of the last GNSS update in the output interval (6 dof; NaN: none)"),
+        ch("nis_baro", "1", "normalised innovation squared of the last barometer update in the output interval (1 dof; NaN: none)"),
+    ]
+};
+
+/// Every channel a closed-loop record can hold: the row, the filter
+/// channels, then the statistics.
 pub fn all() -> impl Iterator<Item = &'static Channel> {
-    CHANNELS.iter().chain(STAT_CHANNELS.iter())
+    CHANNELS
+        .iter()
+        .chain(FILTER_CHANNELS.iter())
+        .chain(STAT_CHANNELS.iter())
 }
 
 /// The channel named `name` (row or statistic).
@@ -285,6 +327,18 @@ pub fn row_names() -> Vec<&'static str> {
 mod tests {
     use super::*;
     use std::collections::HashSet;
+
+    #[test]
+    fn filter_row_matches_the_registry() {
+        assert_eq!(
+            FILTER_CHANNELS.len(),
+            18,
+            "update FilterValues in sim/engine.rs"
+        );
+        let all: Vec<_> = all().map(|c| c.name).collect();
+        let set: HashSet<_> = all.iter().collect();
+        assert_eq!(set.len(), all.len(), "channel names must be unique");
+    }
 
     #[test]
     fn names_are_unique_and_carry_their_unit() {

@@ -14,16 +14,18 @@
 
 use super::channels::{self, Row};
 use super::output::{RunOutput, RunStatus};
-use super::scenario::{NavSource, Scenario};
+use super::scenario::{FilterKind, NavSource, Scenario};
 use crate::attitude::{c_nb_from_euler, euler_from_c_nb, Euler, V3};
 use crate::earth::Earth;
 use crate::error::Result;
 use crate::flight::{Flight, FlightStatus};
 use crate::imu::{Imu, ImuOutput, SensorPerturbation};
+use crate::ins::VerticalChannel;
 use crate::ins::{Ins, SampleForm};
 use crate::nav::{nav_error, runaway, Divergence, NavState};
-use crate::navigator::{ImuSample, Navigator};
-use crate::sensors::{HeightReference, Pitot, SensorTruth, Sensors};
+use crate::navigator::filter::Ekf;
+use crate::navigator::{Aiding, ImuSample, Navigator};
+use crate::sensors::{Pitot, SensorTruth, Sensors};
 use crate::thermal::ThermalStage;
 
 /// Sums over one output interval of the sensor-error channels.
@@ -53,6 +55,9 @@ pub struct Sim {
     per_s: usize,
     last_thermal: (f64, f64),
     sums: ErrorSums,
+    /// The day's ISA temperature offset, K, when a barometer reads the
+    /// pressure (None: no barometer, the pressure is not computed).
+    baro_isa_offset_k: Option<f64>,
 }
 
 impl Sim {
@@ -71,11 +76,26 @@ impl Sim {
         let init = perturbed_init(&earth, &truth, &sc);
         let ins = Ins::new(earth, init, sc.ins.algorithm, sc.ins.vertical);
         let t0 = flight.truth();
-        let navigator = Navigator::new(ins, comp, (t0.omega_ib_b, t0.f_b), airspeed0);
-        let sensors = Sensors {
-            pitot: Pitot::new(&sc.flight.air_data, airspeed0, sc.seed, run),
-            height: HeightReference,
-        };
+        let mut navigator = Navigator::new(ins, comp, (t0.omega_ib_b, t0.f_b), airspeed0);
+        if sc.navigation.filter == FilterKind::Ekf {
+            navigator = navigator.with_aiding(Aiding {
+                ekf: Ekf::new(&sc.navigation.ekf, &sc.filter_imu, dt),
+                gnss_lever_b_m: sc
+                    .sensors
+                    .gnss
+                    .as_ref()
+                    .map_or(V3::zeros(), |g| V3::from(g.lever_arm_b_m)),
+                use_gnss: sc.sensors.gnss.is_some(),
+                use_baro: sc.ins.vertical == VerticalChannel::Baro,
+            });
+        }
+        let sensors = Sensors::new(
+            Pitot::new(&sc.flight.air_data, airspeed0, sc.seed, run),
+            &sc.sensors,
+            dt,
+            sc.seed,
+            run,
+        )?;
         Ok(Self {
             earth,
             flight,
@@ -91,12 +111,20 @@ impl Sim {
             per_s: sc.rates.output_hz.round().max(1.0) as usize,
             last_thermal: (f64::NAN, f64::NAN),
             sums: ErrorSums::default(),
+            baro_isa_offset_k: sc
+                .sensors
+                .baro
+                .map(|_| sc.flight.atmosphere.temperature_offset_k),
         })
     }
 
     /// Run to the end (or to the first failure) and return the record.
     pub fn run(mut self) -> RunOutput {
-        let mut out = RunOutput::new(channels::row_names(), self.steps / self.every + 2);
+        let mut names = channels::row_names();
+        if self.navigator.aiding().is_some() {
+            names.extend(channels::FILTER_CHANNELS.iter().map(|c| c.name));
+        }
+        let mut out = RunOutput::new(names, self.steps / self.every + 2);
         // The thermal stage's state at t = 0 for the first row. Row 0 has no
         // sensor interval behind it: it is held back until the first interval
         // is done and takes its errors (a backward hold), so every row is finite.
@@ -145,9 +173,9 @@ impl Sim {
                 push_first(&mut first, &mut out);
                 return out;
             }
-            if let Some((t0, mut r0)) = first.take() {
+            if let Some((t0, (mut r0, f0))) = first.take() {
                 set_sensor_errors(&mut r0, &means(&self.sums));
-                out.push(t0, &r0.values());
+                push_values(&mut out, t0, &(r0, f0));
             }
             // 6. What the autopilot reads next step.
             nav_in = match self.source {
@@ -198,16 +226,58 @@ impl Sim {
             },
             omega_ib_b: s.omega_ib_b,
             airspeed_m_s: self.flight.true_airspeed_m_s(),
-            // No sensor in the loop reads the pressure yet (see SensorTruth).
-            pressure_pa: f64::NAN,
+            pressure_pa: self.baro_isa_offset_k.map_or(f64::NAN, |dt_k| {
+                crate::sensors::baro::isa_offset_day_pressure_pa(s.alt_m, dt_k)
+            }),
             air_temp_k: self.flight.last_env.temperature_k,
             board_temp_c,
         }
     }
 
-    /// The row at the current time; the sensor-error sums of the interval
-    /// behind it are consumed.
-    fn row(&mut self) -> Row {
+    /// The row at the current time (and the filter's channels when there
+    /// is a filter); the sensor-error sums of the interval behind it are
+    /// consumed.
+    fn row(&mut self) -> FullRow {
+        let f = self.filter_row();
+        (self.row_main(), f)
+    }
+
+    /// The filter channels in the order of [`channels::FILTER_CHANNELS`];
+    /// the NIS of the interval is consumed (NaN until the next update).
+    fn filter_row(&mut self) -> Option<FilterValues> {
+        let gnss_ok = self.sensors.gnss.as_ref().is_some_and(|g| g.available());
+        let nav = *self.navigator.state();
+        let a = self.navigator.aiding_mut()?;
+        let e = &mut a.ekf;
+        let sd = e.nav_sd();
+        let eu = e.euler_sd(&nav);
+        let (bg, ba) = e.bias_estimates();
+        let v = [
+            sd[0],
+            sd[1],
+            sd[2],
+            sd[3],
+            sd[4],
+            sd[5],
+            eu[0].to_degrees(),
+            eu[1].to_degrees(),
+            eu[2].to_degrees(),
+            bg.x,
+            bg.y,
+            bg.z,
+            ba.x,
+            ba.y,
+            ba.z,
+            f64::from(u8::from(gnss_ok)),
+            e.stats.nis_gnss,
+            e.stats.nis_baro,
+        ];
+        e.stats.nis_gnss = f64::NAN;
+        e.stats.nis_baro = f64::NAN;
+        Some(v)
+    }
+
+    fn row_main(&mut self) -> Row {
         let t = self.flight.truth();
         let truth = t.nav();
         let ins = *self.navigator.state();
@@ -275,8 +345,8 @@ impl Sim {
         }
     }
 
-    fn push(&self, row: &Row, out: &mut RunOutput) {
-        out.push(self.flight.t_s(), &row.values());
+    fn push(&self, row: &FullRow, out: &mut RunOutput) {
+        push_values(out, self.flight.t_s(), row);
     }
 }
 
@@ -333,10 +403,27 @@ pub(crate) fn measure(
     (s, o)
 }
 
+/// The filter channels of one row.
+type FilterValues = [f64; 18];
+/// One output row: the registry's channels and, with a filter, its channels.
+type FullRow = (Row, Option<FilterValues>);
+
+#[inline]
+fn push_values(out: &mut RunOutput, t_s: f64, (row, f): &FullRow) {
+    match f {
+        None => out.push(t_s, &row.values()),
+        Some(f) => {
+            let mut v = row.values().to_vec();
+            v.extend_from_slice(f);
+            out.push(t_s, &v);
+        }
+    }
+}
+
 /// Push the held-back first row (t = 0) if it is still pending.
-fn push_first(first: &mut Option<(f64, Row)>, out: &mut RunOutput) {
+fn push_first(first: &mut Option<(f64, FullRow)>, out: &mut RunOutput) {
     if let Some((t0, r0)) = first.take() {
-        out.push(t0, &r0.values());
+        push_values(out, t0, &r0);
     }
 }
 

@@ -11,7 +11,12 @@
 //! [thermal]      preset = "thesis" and overrides (thermal::ThermalConfig)
 //! [compensation] enabled, source = "chamber" | "truth" | "table" (thermal::CompensationConfig)
 //! [ins]          algorithm, vertical, initial errors
-//! [navigation]   source = "sins" | "truth": what the autopilot is fed
+//! [navigation]   source = "sins" | "truth": what the autopilot is fed;
+//!                filter = "none" | "ekf"; [navigation.ekf] (navigator::filter::EkfConfig);
+//!                [navigation.filter_imu]: the filter's IMU assumptions (preset and
+//!                overrides, as [imu]; default: the [imu] table)
+//! [sensors.gnss] [sensors.baro] [sensors.magnetometer]: aiding sensors, each
+//!                preset = … and overrides (absent: no such sensor)
 //! ```
 //! Every section is optional except `schema_version` and `duration_s`; unknown
 //! keys are errors naming the file and key path.
@@ -20,7 +25,10 @@ use crate::error::{Error, Result};
 use crate::flight::FlightConfig;
 use crate::imu::{ImuConfig, ImuParams};
 use crate::ins::{Algorithm, VerticalChannel};
+use crate::navigator::filter::EkfConfig;
 use crate::scenario::{from_toml, from_toml_value, resolve_preset};
+use crate::sensors::SensorsConfig;
+use crate::sensors::{baro::BaroConfig, gnss::GnssConfig, magnetometer::MagnetometerConfig};
 use crate::thermal::{CompensationConfig, ThermalConfig, ThermalParams};
 use serde::{Deserialize, Serialize};
 
@@ -84,18 +92,74 @@ pub enum NavSource {
     Truth,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+/// The navigator's aiding filter.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FilterKind {
+    /// The free SINS (the thesis).
+    None,
+    /// The error-state EKF (`navigator::filter`) with the configured sensors.
+    Ekf,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct NavigationConfig {
     pub source: NavSource,
+    pub filter: FilterKind,
+    pub ekf: EkfConfig,
+    /// The filter's IMU assumptions as written (preset and overrides).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub filter_imu: Option<toml::Table>,
 }
 
 impl Default for NavigationConfig {
     fn default() -> Self {
         Self {
             source: NavSource::Sins,
+            filter: FilterKind::None,
+            ekf: EkfConfig::default(),
+            filter_imu: None,
         }
     }
+}
+
+/// The `[sensors]` section: each sub-table a preset and overrides.
+fn parse_sensors(t: &toml::Table) -> Result<SensorsConfig> {
+    let mut out = SensorsConfig::default();
+    for (k, v) in t {
+        let Some(sub) = v.as_table() else {
+            return Err(Error::config(
+                format!("sensors.{k}"),
+                format!("must be a table, got {}", v.type_str()),
+            ));
+        };
+        let key = format!("sensors.{k}");
+        match k.as_str() {
+            "gnss" => {
+                let (_, c) = resolve_preset(sub, &key, "standard", GnssConfig::preset)?;
+                c.validate(&key)?;
+                out.gnss = Some(c);
+            }
+            "baro" => {
+                let (_, c) = resolve_preset(sub, &key, "ms5611", BaroConfig::preset)?;
+                c.validate(&key)?;
+                out.baro = Some(c);
+            }
+            "magnetometer" => {
+                let (_, c) = resolve_preset(sub, &key, "hmc5883l", MagnetometerConfig::preset)?;
+                c.validate(&key)?;
+                out.magnetometer = Some(c);
+            }
+            _ => {
+                return Err(Error::config(
+                    key,
+                    "unknown sensor (allowed: gnss, baro, magnetometer)",
+                ))
+            }
+        }
+    }
+    Ok(out)
 }
 
 /// The file as written (sections with presets still as tables).
@@ -125,6 +189,8 @@ struct ScenarioFile {
     #[serde(default)]
     navigation: NavigationConfig,
     #[serde(default)]
+    sensors: toml::Table,
+    #[serde(default)]
     dispersion: toml::Table,
 }
 
@@ -148,6 +214,9 @@ pub struct Scenario {
     pub compensation: CompensationConfig,
     pub ins: InsConfig,
     pub navigation: NavigationConfig,
+    /// The filter's IMU parameters (`navigation.filter_imu`, else `imu`).
+    pub filter_imu: ImuParams,
+    pub sensors: SensorsConfig,
     /// Per-run dispersions (`[dispersion]`), applied by [`Scenario::for_run`].
     pub dispersions: Vec<super::dispersion::Dispersion>,
     /// The resolved nominal table the dispersions apply to, made once when
@@ -277,6 +346,22 @@ impl Scenario {
                 ));
             }
         }
+        f.navigation.ekf.validate("navigation.ekf")?;
+        let filter_imu = match &f.navigation.filter_imu {
+            None => imu.clone(),
+            Some(t) => {
+                let (_, c) =
+                    resolve_preset(t, "navigation.filter_imu", "ideal", ImuConfig::preset)?;
+                c.params("navigation.filter_imu")?
+            }
+        };
+        let sensors = parse_sensors(&f.sensors)?;
+        if f.ins.vertical == VerticalChannel::Baro && sensors.baro.is_none() {
+            return Err(Error::config(
+                "ins.vertical",
+                "\"baro\" needs a barometer: add a [sensors.baro] table",
+            ));
+        }
         Ok(Self {
             name: f.name,
             description: f.description,
@@ -291,6 +376,8 @@ impl Scenario {
             compensation: f.compensation,
             ins: f.ins,
             navigation: f.navigation,
+            filter_imu,
+            sensors,
             dispersions,
             nominal: None,
         })
@@ -341,10 +428,27 @@ impl Scenario {
             toml::Value::try_from(&self.compensation).map_err(err)?,
         );
         t.insert("ins".into(), toml::Value::try_from(self.ins).map_err(err)?);
-        t.insert(
-            "navigation".into(),
-            toml::Value::try_from(self.navigation).map_err(err)?,
-        );
+        let mut nav = toml::Table::try_from(&self.navigation).map_err(err)?;
+        if self.navigation.filter_imu.is_some() {
+            nav.insert("filter_imu".into(), self.filter_imu.to_toml().into());
+        }
+        t.insert("navigation".into(), nav.into());
+        let mut sensors = toml::Table::new();
+        if let Some(g) = &self.sensors.gnss {
+            sensors.insert("gnss".into(), toml::Value::try_from(g).map_err(err)?);
+        }
+        if let Some(b) = &self.sensors.baro {
+            sensors.insert("baro".into(), toml::Value::try_from(b).map_err(err)?);
+        }
+        if let Some(m) = &self.sensors.magnetometer {
+            sensors.insert(
+                "magnetometer".into(),
+                toml::Value::try_from(m).map_err(err)?,
+            );
+        }
+        if !sensors.is_empty() {
+            t.insert("sensors".into(), sensors.into());
+        }
         Ok(t)
     }
 }

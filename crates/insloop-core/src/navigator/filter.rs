@@ -1,0 +1,525 @@
+//! Error-state extended Kalman filter (closed loop, "feedback" form):
+//! the SINS carries the whole state, the filter estimates its errors with the
+//! shared linear model of [`crate::errmodel`] (state layout, F, G Q Gᵀ, H) and
+//! feeds every estimate back at once, so its error state is zero between
+//! updates (Groves 2nd ed. §14.1.1, closed-loop correction; §14.2 for the
+//! model). Sensor-error states are the residuals after the filter's own
+//! corrections: r = b − b̂, so F, G and H apply unchanged.
+//!
+//! - Covariance: P ← Φ P Φᵀ + Q_d every `covariance_hz`⁻¹ with F and Q at
+//!   the end of the interval (the SINS's estimate) and the mean specific
+//!   force and rate over it; Φ = I + FΔt + (FΔt)²/2 and
+//!   Q_d = (Φ Q Φᵀ + Q)Δt/2 (trapezoid; Groves eq. 14.52 ff.): second order,
+//!   valid for Δt ≪ the shortest Markov τ and ≪ the Schuler period, which a
+//!   rate of ≥ 10 Hz guarantees (the exact Van Loan form of
+//!   `errmodel::discretise` costs a 2n × 2n exponential per step).
+//! - Update: K = P Hᵀ S⁻¹, S = H P Hᵀ + R; Joseph form
+//!   P ← (I − KH) P (I − KH)ᵀ + K R Kᵀ (Bucy & Joseph 1968; Groves eq. 3.58),
+//!   symmetric and positive for any K.
+//! - Gating: a measurement whose normalised innovation squared
+//!   NIS = zᵀ S⁻¹ z exceeds the χ²(m) quantile at `gate_probability` is
+//!   rejected (Groves §17.3.1, innovation filtering).
+//! - Latency: a measurement valid at t_v delivered at t is compared with the
+//!   SINS position extrapolated back, r̂(t) − v̂ (t − t_v) (first order; the
+//!   velocity is compared without correction).
+
+use crate::attitude::{dcm_from_rotvec, orthonormalise, V3};
+use crate::earth::Earth;
+use crate::errmodel::{ErrorModel, ATT, BA, BG, POS, VEL};
+use crate::error::{Error, Result};
+use crate::imu::ImuParams;
+use crate::nav::NavState;
+use crate::sensors::baro::BaroMeasurement;
+use crate::sensors::gnss::GnssMeasurement;
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+/// Filter settings (scenario key `navigation.ekf`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EkfConfig {
+    /// Covariance propagation rate, Hz (≥ 10; a divisor of the IMU rate is
+    /// used: the nearest whole number of IMU steps).
+    pub covariance_hz: f64,
+    /// Probability of the χ² gate on the NIS (0.9999: a consistent
+    /// measurement is rejected once in 10⁴).
+    pub gate_probability: f64,
+    /// Initial position 1σ, m, [E, N, U].
+    pub init_pos_sd_m: [f64; 3],
+    /// Initial velocity 1σ, m/s, [E, N, U].
+    pub init_vel_sd_m_s: [f64; 3],
+    /// Initial attitude 1σ about the ENU axes, deg [E, N, U] (tilts, heading).
+    pub init_att_sd_deg: [f64; 3],
+    /// Estimate scale-factor errors (6 more states).
+    pub scale_factors: bool,
+    /// Floor on the GNSS position 1σ the filter uses, m (a noiseless
+    /// receiver would give R = 0).
+    pub min_pos_sd_m: f64,
+    /// Floor on the GNSS velocity 1σ, m/s.
+    pub min_vel_sd_m_s: f64,
+    /// Floor on the barometric height 1σ, m.
+    pub min_baro_sd_m: f64,
+}
+
+impl Default for EkfConfig {
+    fn default() -> Self {
+        Self {
+            covariance_hz: 10.0,
+            gate_probability: 0.9999,
+            init_pos_sd_m: [5.0, 5.0, 10.0],
+            init_vel_sd_m_s: [0.5, 0.5, 0.5],
+            init_att_sd_deg: [0.5, 0.5, 2.0],
+            scale_factors: false,
+            min_pos_sd_m: 0.01,
+            min_vel_sd_m_s: 0.005,
+            min_baro_sd_m: 0.05,
+        }
+    }
+}
+
+impl EkfConfig {
+    pub fn validate(&self, key: &str) -> Result<()> {
+        let bad = |k: &str, m: String| Err(Error::config(format!("{key}.{k}"), m));
+        if !(self.covariance_hz.is_finite() && self.covariance_hz >= 10.0) {
+            return bad(
+                "covariance_hz",
+                format!("{} must be ≥ 10 Hz", self.covariance_hz),
+            );
+        }
+        if !(self.gate_probability > 0.5 && self.gate_probability < 1.0) {
+            return bad(
+                "gate_probability",
+                format!("{} must be in (0.5, 1)", self.gate_probability),
+            );
+        }
+        for (k, v) in [
+            ("init_pos_sd_m", self.init_pos_sd_m),
+            ("init_vel_sd_m_s", self.init_vel_sd_m_s),
+            ("init_att_sd_deg", self.init_att_sd_deg),
+        ] {
+            if v.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
+                return bad(k, "components must be finite and > 0".into());
+            }
+        }
+        for (k, v) in [
+            ("min_pos_sd_m", self.min_pos_sd_m),
+            ("min_vel_sd_m_s", self.min_vel_sd_m_s),
+            ("min_baro_sd_m", self.min_baro_sd_m),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(k, format!("{v} must be finite and > 0"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The last update's outcome, for the recorder.
+#[derive(Clone, Copy, Debug)]
+pub struct UpdateStats {
+    /// NIS of the last GNSS update (6 dof: position and velocity), NaN before one.
+    pub nis_gnss: f64,
+    /// NIS of the last barometric update (1 dof).
+    pub nis_baro: f64,
+    /// The last GNSS epoch was accepted (1) or gated out / absent (0).
+    pub gnss_ok: bool,
+    pub gnss_rejected: u64,
+    pub baro_rejected: u64,
+}
+
+/// The error-state filter of one run.
+#[derive(Clone, Debug)]
+pub struct Ekf {
+    pub model: ErrorModel,
+    cfg: EkfConfig,
+    p: DMatrix<f64>,
+    /// Estimated sensor errors, applied to the IMU output before the SINS.
+    pub gyro_bias: V3,
+    pub accel_bias: V3,
+    pub gyro_scale: V3,
+    pub accel_scale: V3,
+    gyro_markov: Vec<V3>,
+    accel_markov: Vec<V3>,
+    /// IMU steps per covariance step.
+    every: u32,
+    n: u32,
+    w_sum: V3,
+    f_sum: V3,
+    dt_sum: f64,
+    gate: [f64; 7],
+    pub stats: UpdateStats,
+}
+
+impl Ekf {
+    /// A filter with the IMU assumptions `imu` (the filter's, not
+    /// necessarily the truth's) at IMU interval `imu_dt_s`.
+    pub fn new(cfg: &EkfConfig, imu: &ImuParams, imu_dt_s: f64) -> Self {
+        let model = ErrorModel::from_imu(imu, imu_dt_s, cfg.scale_factors);
+        let n = model.dim();
+        let mut p = model.markov_stationary_p();
+        let sq = |x: f64| x * x;
+        for a in 0..3 {
+            p[(POS + a, POS + a)] = sq(cfg.init_pos_sd_m[a]);
+            p[(VEL + a, VEL + a)] = sq(cfg.init_vel_sd_m_s[a]);
+            p[(ATT + a, ATT + a)] = sq(cfg.init_att_sd_deg[a].to_radians());
+            // Turn-on bias and a fixed bias the filter does not know: both
+            // unknown constants to it.
+            p[(BG + a, BG + a)] = sq(imu.gyro.turn_on_sigma[a]) + sq(imu.gyro.bias[a]);
+            p[(BA + a, BA + a)] = sq(imu.accel.turn_on_sigma[a]) + sq(imu.accel.bias[a]);
+        }
+        if let (Some(sg), Some(sa)) = (model.sg(), model.sa()) {
+            for a in 0..3 {
+                p[(sg + a, sg + a)] = sq(imu.gyro.scale_sigma[a]) + sq(imu.gyro.scale[a]);
+                p[(sa + a, sa + a)] = sq(imu.accel.scale_sigma[a]) + sq(imu.accel.scale[a]);
+            }
+        }
+        // A state the filter believes exactly zero still gets a tiny
+        // variance so that S stays invertible and P positive definite.
+        for i in 0..n {
+            if p[(i, i)] <= 0.0 {
+                p[(i, i)] = 1e-30;
+            }
+        }
+        let every = ((1.0 / cfg.covariance_hz) / imu_dt_s).round().max(1.0) as u32;
+        let mut gate = [0.0; 7];
+        for (m, g) in gate.iter_mut().enumerate().skip(1) {
+            *g = chi2_quantile(cfg.gate_probability, m as f64);
+        }
+        Self {
+            gyro_markov: vec![V3::zeros(); model.gyro.markov.len()],
+            accel_markov: vec![V3::zeros(); model.accel.markov.len()],
+            model,
+            cfg: *cfg,
+            p,
+            gyro_bias: V3::zeros(),
+            accel_bias: V3::zeros(),
+            gyro_scale: V3::zeros(),
+            accel_scale: V3::zeros(),
+            every,
+            n: 0,
+            w_sum: V3::zeros(),
+            f_sum: V3::zeros(),
+            dt_sum: 0.0,
+            gate,
+            stats: UpdateStats {
+                nis_gnss: f64::NAN,
+                nis_baro: f64::NAN,
+                gnss_ok: false,
+                gnss_rejected: 0,
+                baro_rejected: 0,
+            },
+        }
+    }
+
+    /// The covariance.
+    pub fn covariance(&self) -> &DMatrix<f64> {
+        &self.p
+    }
+
+    /// The sensor errors the filter estimates now: gyro (rad/s) and accel
+    /// (m/s²) biases including the Gauss–Markov parts.
+    pub fn bias_estimates(&self) -> (V3, V3) {
+        let g = self.gyro_markov.iter().fold(self.gyro_bias, |a, m| a + m);
+        let f = self.accel_markov.iter().fold(self.accel_bias, |a, m| a + m);
+        (g, f)
+    }
+
+    /// Remove the estimated sensor errors from one IMU output (rates or
+    /// increments over `dt`): ω = (ω̃ − b̂)/(1 + ŝ) to first order, the
+    /// inverse of the errmodel's ω̃ = ω + b + diag(ω) s.
+    #[inline]
+    pub fn correct_imu(&self, gyro: &mut V3, accel: &mut V3, dt_per_unit: f64) {
+        let (bg, ba) = self.bias_estimates();
+        *gyro -= bg * dt_per_unit + gyro.component_mul(&self.gyro_scale);
+        *accel -= ba * dt_per_unit + accel.component_mul(&self.accel_scale);
+    }
+
+    /// Take one corrected IMU interval (rates ω_ib^b, f_b over `dt`);
+    /// propagate the covariance when a covariance interval is complete.
+    #[inline]
+    pub fn accumulate(&mut self, earth: &Earth, nav: &NavState, w: &V3, f: &V3, dt: f64) {
+        self.w_sum += w * dt;
+        self.f_sum += f * dt;
+        self.dt_sum += dt;
+        self.n += 1;
+        if self.n >= self.every {
+            let t = self.dt_sum;
+            let (w, f) = (self.w_sum / t, self.f_sum / t);
+            self.propagate(earth, nav, &f, &w, t);
+            self.n = 0;
+            self.w_sum = V3::zeros();
+            self.f_sum = V3::zeros();
+            self.dt_sum = 0.0;
+        }
+    }
+
+    fn propagate(&mut self, earth: &Earth, nav: &NavState, f_b: &V3, w_b: &V3, dt: f64) {
+        let f = self.model.system_matrix(earth, nav, f_b, w_b);
+        let q = self.model.q_continuous(nav);
+        let fdt = f * dt;
+        let n = fdt.nrows();
+        let phi = DMatrix::identity(n, n) + &fdt + 0.5 * (&fdt * &fdt);
+        let qd = 0.5 * dt * (&phi * &q * phi.transpose() + q);
+        let p = &phi * &self.p * phi.transpose() + qd;
+        self.p = 0.5 * (&p + p.transpose());
+        // The Markov estimates decay with their own τ (their residual's model).
+        for (k, m) in self.model.gyro.markov.iter().enumerate() {
+            for a in 0..3 {
+                self.gyro_markov[k][a] *= (-dt / m.tau_s[a]).exp();
+            }
+        }
+        for (k, m) in self.model.accel.markov.iter().enumerate() {
+            for a in 0..3 {
+                self.accel_markov[k][a] *= (-dt / m.tau_s[a]).exp();
+            }
+        }
+    }
+
+    /// One measurement update z = H δx + v, v ~ N(0, R). Returns the NIS and
+    /// the correction δx̂ when the gate accepts it.
+    fn update(
+        &mut self,
+        z: &DVector<f64>,
+        h: &DMatrix<f64>,
+        r: &DMatrix<f64>,
+    ) -> (f64, Option<DVector<f64>>) {
+        let ph = &self.p * h.transpose();
+        let s = h * &ph + r;
+        let Some(chol) = s.clone().cholesky() else {
+            return (f64::NAN, None);
+        };
+        let s_inv_z = chol.solve(z);
+        let nis = z.dot(&s_inv_z);
+        let m = z.len().min(6);
+        if nis.is_nan() || nis > self.gate[m] {
+            return (nis, None);
+        }
+        // K = P Hᵀ S⁻¹ (S symmetric: Kᵀ = S⁻¹ H P).
+        let k = chol.solve(&ph.transpose()).transpose();
+        let dx = &k * z;
+        let n = self.p.nrows();
+        let ikh = DMatrix::identity(n, n) - &k * h;
+        let p = &ikh * &self.p * ikh.transpose() + &k * r * k.transpose();
+        self.p = 0.5 * (&p + p.transpose());
+        (nis, Some(dx))
+    }
+
+    /// Feed a correction back: the navigation errors into the SINS state
+    /// (truth = estimate − error), the sensor-error residuals into the
+    /// estimates the IMU output is corrected with.
+    fn feedback(&mut self, earth: &Earth, nav: &mut NavState, dx: &DVector<f64>) {
+        let (rho1, rho2) = earth.radii(nav.lat);
+        nav.lat -= dx[POS + 1] / (rho1 + nav.alt_m);
+        nav.lon -= dx[POS] / ((rho2 + nav.alt_m) * nav.lat.cos());
+        nav.alt_m -= dx[POS + 2];
+        nav.v_n -= V3::new(dx[VEL], dx[VEL + 1], dx[VEL + 2]);
+        // c_est = (I − [φ×]) c_true → c_true = exp([φ×]) c_est.
+        let phi = V3::new(dx[ATT], dx[ATT + 1], dx[ATT + 2]);
+        nav.c_nb = orthonormalise(&(dcm_from_rotvec(&phi) * nav.c_nb));
+        let v3 = |i: usize| V3::new(dx[i], dx[i + 1], dx[i + 2]);
+        self.gyro_bias += v3(BG);
+        self.accel_bias += v3(BA);
+        if let (Some(sg), Some(sa)) = (self.model.sg(), self.model.sa()) {
+            self.gyro_scale += v3(sg);
+            self.accel_scale += v3(sa);
+        }
+        for k in 0..self.gyro_markov.len() {
+            self.gyro_markov[k] += v3(self.model.gyro_markov(k));
+        }
+        for k in 0..self.accel_markov.len() {
+            self.accel_markov[k] += v3(self.model.accel_markov(k));
+        }
+    }
+
+    /// A GNSS position + velocity fix at lever arm `lever_b` (body FRD, m),
+    /// the SINS at `nav` (corrected in place), body rate `omega_ib_b`, `t_s`
+    /// the time now.
+    pub fn update_gnss(
+        &mut self,
+        earth: &Earth,
+        nav: &mut NavState,
+        omega_ib_b: &V3,
+        lever_b: &V3,
+        m: &GnssMeasurement,
+        t_s: f64,
+    ) {
+        let lag = (t_s - m.t_valid_s).max(0.0);
+        let cl = nav.c_nb * lever_b;
+        let d = earth.enu_offset_m(nav.lat, nav.lon, nav.alt_m, m.lat, m.lon, m.alt_m);
+        let w_in = earth.omega_ie_n(nav.lat) + earth.transport_rate(nav.lat, nav.alt_m, &nav.v_n);
+        let v_ant = nav.v_n + nav.c_nb * omega_ib_b.cross(lever_b) - w_in.cross(&cl);
+        let mut z = DVector::zeros(6);
+        for a in 0..3 {
+            z[a] = d[a] + cl[a] - nav.v_n[a] * lag;
+            z[3 + a] = v_ant[a] - m.v_n[a];
+        }
+        let hp = self.model.h_gnss_position(nav, lever_b);
+        let hv = self.model.h_gnss_velocity(earth, nav, omega_ib_b, lever_b);
+        let mut h = DMatrix::zeros(6, self.model.dim());
+        h.rows_mut(0, 3).copy_from(&hp);
+        h.rows_mut(3, 3).copy_from(&hv);
+        let mut r = DMatrix::zeros(6, 6);
+        for a in 0..3 {
+            r[(a, a)] = m.pos_sd_m[a].max(self.cfg.min_pos_sd_m).powi(2);
+            r[(3 + a, 3 + a)] = m.vel_sd_m_s[a].max(self.cfg.min_vel_sd_m_s).powi(2);
+        }
+        let (nis, dx) = self.update(&z, &h, &r);
+        self.stats.nis_gnss = nis;
+        self.stats.gnss_ok = dx.is_some();
+        match dx {
+            Some(dx) => self.feedback(earth, nav, &dx),
+            None => self.stats.gnss_rejected += 1,
+        }
+    }
+
+    /// A barometric height `alt_m` (above the ellipsoid, m) with 1σ `sd_m`,
+    /// valid at `t_valid_s`.
+    pub fn update_height(
+        &mut self,
+        earth: &Earth,
+        nav: &mut NavState,
+        alt_m: f64,
+        sd_m: f64,
+        t_valid_s: f64,
+        t_s: f64,
+    ) {
+        let lag = (t_s - t_valid_s).max(0.0);
+        let z = DVector::from_element(1, nav.alt_m - nav.v_n.z * lag - alt_m);
+        let h = self.model.h_baro_height();
+        let r = DMatrix::from_element(1, 1, sd_m.max(self.cfg.min_baro_sd_m).powi(2));
+        let (nis, dx) = self.update(&z, &h, &r);
+        self.stats.nis_baro = nis;
+        match dx {
+            Some(dx) => self.feedback(earth, nav, &dx),
+            None => self.stats.baro_rejected += 1,
+        }
+    }
+
+    /// A barometer reading: its pressure altitude taken as the height above
+    /// the ellipsoid (the filter has no baro-bias state: a non-standard day
+    /// is an unmodelled error, as in a simple navigator).
+    pub fn update_baro(
+        &mut self,
+        earth: &Earth,
+        nav: &mut NavState,
+        m: &BaroMeasurement,
+        t_s: f64,
+    ) {
+        self.update_height(
+            earth,
+            nav,
+            m.pressure_alt_m,
+            m.pressure_alt_sd_m,
+            m.t_valid_s,
+            t_s,
+        );
+    }
+
+    /// 1σ of the navigation errors: position (m, ENU), velocity (m/s, ENU),
+    /// attitude about ENU (rad).
+    pub fn nav_sd(&self) -> [f64; 9] {
+        let mut s = [0.0; 9];
+        for (i, v) in s.iter_mut().enumerate() {
+            *v = self.p[(i, i)].max(0.0).sqrt();
+        }
+        s
+    }
+
+    /// 1σ of (heading, pitch, roll) errors, rad, from the ENU attitude
+    /// covariance at `nav`: the Euler-error Jacobian of φ (heading from
+    /// errmodel's H_ψ; pitch and roll the tilts about the body's lateral and
+    /// longitudinal axes projected on the horizontal).
+    pub fn euler_sd(&self, nav: &NavState) -> [f64; 3] {
+        let pa = self.p.fixed_view::<3, 3>(ATT, ATT).into_owned();
+        let hh = self.model.h_heading(nav);
+        let jh = V3::new(hh[(0, ATT)], hh[(0, ATT + 1)], hh[(0, ATT + 2)]);
+        // Pitch θ = asin(x_U), x = C e1: δx = x × φ… δθ = (x × φ)_U / cos θ.
+        let x = nav.c_nb.column(0).into_owned();
+        let ez = V3::z();
+        let cth = (1.0 - x.z * x.z).max(1e-12).sqrt();
+        // (x × φ)·e_U = φ·(e_U × x).
+        let jp = ez.cross(&x) / cth;
+        // Roll: to first order the rotation about the body x axis, −x·φ.
+        let jr = -x;
+        let var = |j: &V3| (j.transpose() * pa * j)[(0, 0)].max(0.0).sqrt();
+        [var(&jh), var(&jp), var(&jr)]
+    }
+}
+
+/// χ²(m) quantile at probability p: Wilson–Hilferty,
+/// m(1 − 2/(9m) + z √(2/(9m)))³ (Johnson, Kotz & Balakrishnan, *Continuous
+/// Univariate Distributions* vol. 1 eq. 18.24; relative error < 1 % for m ≥ 1
+/// at p ≤ 0.9999).
+pub fn chi2_quantile(p: f64, m: f64) -> f64 {
+    let z = normal_quantile(p);
+    let a = 2.0 / (9.0 * m);
+    m * (1.0 - a + z * a.sqrt()).powi(3)
+}
+
+/// Standard normal quantile (Acklam's rational approximation, relative
+/// error < 1.2e-9).
+pub fn normal_quantile(p: f64) -> f64 {
+    const A: [f64; 6] = [
+        -3.969683028665376e1,
+        2.209460984245205e2,
+        -2.759285104469687e2,
+        1.383_577_518_672_69e2,
+        -3.066479806614716e1,
+        2.506628277459239,
+    ];
+    const B: [f64; 5] = [
+        -5.447609879822406e1,
+        1.615858368580409e2,
+        -1.556989798598866e2,
+        6.680131188771972e1,
+        -1.328068155288572e1,
+    ];
+    const C: [f64; 6] = [
+        -7.784894002430293e-3,
+        -3.223964580411365e-1,
+        -2.400758277161838,
+        -2.549732539343734,
+        4.374664141464968,
+        2.938163982698783,
+    ];
+    const D: [f64; 4] = [
+        7.784695709041462e-3,
+        3.224671290700398e-1,
+        2.445134137142996,
+        3.754408661907416,
+    ];
+    let pl = 0.02425;
+    if p < pl {
+        let q = (-2.0 * p.ln()).sqrt();
+        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    } else if p <= 1.0 - pl {
+        let q = p - 0.5;
+        let r = q * q;
+        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+    } else {
+        -normal_quantile(1.0 - p)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chi2_quantiles_match_tables() {
+        // Reference values: NIST/SEMATECH e-Handbook, table of the χ²
+        // distribution's upper critical values (p = 0.95, 0.999).
+        for (p, m, q) in [
+            (0.95, 1.0, 3.841),
+            (0.95, 3.0, 7.815),
+            (0.95, 6.0, 12.592),
+            (0.999, 6.0, 22.458),
+        ] {
+            let x = chi2_quantile(p, m);
+            assert!((x / q - 1.0).abs() < 0.03, "χ²({m}) at {p}: {x} vs {q}");
+        }
+        assert!((normal_quantile(0.975) - 1.959964).abs() < 1e-5);
+    }
+}

@@ -1,0 +1,143 @@
+//! The error-state EKF in the closed loop: closure with an ideal IMU and a
+//! noiseless GNSS, and estimation of injected constant sensor biases.
+
+use insloop_core::sim::{run, RunStatus, Scenario};
+
+/// A box mission at 300 m, 25 m/s, calm air, with the EKF and a GNSS.
+fn scenario(duration_s: f64, imu: &str, gnss: &str, extra: &str) -> String {
+    format!(
+        r#"
+schema_version = 1
+name = "ekf-test"
+duration_s = {duration_s}
+[rates]
+imu_hz = 100.0
+output_hz = 10.0
+[flight.initial]
+lat_deg = 55.75
+lon_deg = 37.62
+alt_m = 300.0
+heading_deg = 0.0
+airspeed_m_s = 25.0
+[[flight.mission.waypoints]]
+north_m = 1500.0
+east_m = 0.0
+alt_m = 320.0
+airspeed_m_s = 25.0
+[[flight.mission.waypoints]]
+north_m = 1500.0
+east_m = 1500.0
+alt_m = 300.0
+airspeed_m_s = 25.0
+[[flight.mission.waypoints]]
+north_m = 0.0
+east_m = 1500.0
+alt_m = 320.0
+airspeed_m_s = 25.0
+[[flight.mission.waypoints]]
+north_m = 0.0
+east_m = 0.0
+alt_m = 300.0
+airspeed_m_s = 25.0
+[imu]
+{imu}
+[sensors.gnss]
+{gnss}
+[navigation]
+source = "sins"
+filter = "ekf"
+{extra}
+"#
+    )
+}
+
+fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+}
+
+#[test]
+fn val_ekf_closure_ideal_imu_noiseless_gnss() {
+    // Ideal IMU, ideal GNSS (no error, no latency): the filter must not add
+    // error of its own. Free-SINS closure with `increments` is centimetres
+    // over 10 min (sim_loop.rs); with the filter the same bound holds.
+    let text = scenario(300.0, r#"preset = "ideal""#, r#"preset = "ideal""#, "");
+    let sc = Scenario::from_toml(&text, "t.toml").unwrap();
+    let out = run(&sc, 0).unwrap();
+    assert_eq!(out.status, Some(RunStatus::Ok));
+    for (ch, lim) in [
+        ("err_east_m", 0.05),
+        ("err_north_m", 0.05),
+        ("err_up_m", 0.05),
+        ("err_v_east_m_s", 0.01),
+        ("err_v_north_m_s", 0.01),
+        ("err_v_up_m_s", 0.01),
+        ("err_heading_deg", 0.01),
+    ] {
+        let e = max_abs(out.channel(ch).unwrap());
+        assert!(e < lim, "{ch}: max |error| {e} ≥ {lim}");
+    }
+    // The filter channels exist and the covariance shrank from its initial 5 m.
+    let sd = out.channel("sd_east_m").unwrap();
+    assert!(
+        sd[sd.len() - 1] < 0.1,
+        "sd_east_m at the end {}",
+        sd[sd.len() - 1]
+    );
+    // Available from the first epoch on (row 0 is t = 0, before it).
+    assert!(out.channel("gnss_ok").unwrap()[1..]
+        .iter()
+        .all(|&x| x == 1.0));
+}
+
+#[test]
+fn val_ekf_estimates_injected_constant_biases_within_3_sigma() {
+    // Constant biases only (no noise): gyro (10, −20, 30) °/h, accel
+    // (2, −3, 1.5) mg, told to the filter only as a turn-on σ of 50 °/h and
+    // 5 mg. After a box (four turns) each estimate must be within 3σ of the
+    // injected value (the horizontal accel and z gyro are observable in turns;
+    // the test covers every axis the covariance claims to know).
+    let truth_imu = r#"preset = "ideal"
+gyro.bias_deg_h = [10.0, -20.0, 30.0]
+accel.bias_mg = [2.0, -3.0, 1.5]"#;
+    let extra = r#"[navigation.filter_imu]
+preset = "ideal"
+gyro.turn_on_bias_sigma_deg_h = [50.0, 50.0, 50.0]
+accel.turn_on_bias_sigma_mg = [5.0, 5.0, 5.0]
+gyro.arw_deg_rt_h = [0.01, 0.01, 0.01]
+accel.vrw_m_s_rt_h = [0.005, 0.005, 0.005]"#;
+    let gnss = r#"preset = "ideal"
+pos_white_sd_m = [0.1, 0.1, 0.2]
+vel_white_sd_m_s = [0.02, 0.02, 0.04]"#;
+    let sc = Scenario::from_toml(&scenario(600.0, truth_imu, gnss, extra), "t.toml").unwrap();
+    let out = run(&sc, 0).unwrap();
+    assert_eq!(out.status, Some(RunStatus::Ok));
+    let deg_h = std::f64::consts::PI / 180.0 / 3600.0;
+    let mg = 9.80665e-3;
+    let truth = [
+        ("est_gyro_bias_x_rad_s", 10.0 * deg_h),
+        ("est_gyro_bias_y_rad_s", -20.0 * deg_h),
+        ("est_gyro_bias_z_rad_s", 30.0 * deg_h),
+        ("est_accel_bias_x_m_s2", 2.0 * mg),
+        ("est_accel_bias_y_m_s2", -3.0 * mg),
+        ("est_accel_bias_z_m_s2", 1.5 * mg),
+    ];
+    // The record has no σ of the biases; the limit is a tenth of the prior
+    // σ (5 °/h, 0.5 mg; measured errors: 0.005–0.03 °/h, 0.0003–0.004 mg).
+    // A filter that does not estimate a bias keeps it at 0 and fails: every
+    // injected value exceeds its limit.
+    let prior = [
+        50.0 * deg_h,
+        50.0 * deg_h,
+        50.0 * deg_h,
+        5.0 * mg,
+        5.0 * mg,
+        5.0 * mg,
+    ];
+    for ((ch, b), p) in truth.iter().zip(prior) {
+        let v = out.channel(ch).unwrap();
+        let est = v[v.len() - 1];
+        let err = (est - b).abs();
+        eprintln!("{ch}: est {est:e} truth {b:e} err {err:e} prior {p:e}");
+        assert!(err < p / 10.0, "{ch}: estimate {est} vs injected {b}");
+    }
+}
