@@ -141,3 +141,89 @@ vel_white_sd_m_s = [0.02, 0.02, 0.04]"#;
         assert!(err < p / 10.0, "{ch}: estimate {est} vs injected {b}");
     }
 }
+
+/// Mean over `runs` Monte Carlo runs of the normalised squared errors
+/// (err/σ)² summed over a block, averaged over time; and the mean NIS.
+#[test]
+fn val_ekf_consistency_nees_and_nis_in_95_percent_bands() {
+    use insloop_core::navigator::filter::chi2_quantile;
+    // The truth IMU is exactly what the filter assumes (white noise and
+    // turn-on biases drawn per run; the filter's model is the same [imu]
+    // table), the GNSS white with no latency: the filter must be consistent.
+    let imu = r#"preset = "ideal"
+gyro.arw_deg_rt_h = [0.3, 0.3, 0.3]
+gyro.turn_on_bias_sigma_deg_h = [20.0, 20.0, 20.0]
+accel.vrw_m_s_rt_h = [0.1, 0.1, 0.1]
+accel.turn_on_bias_sigma_mg = [1.0, 1.0, 1.0]"#;
+    let gnss = r#"preset = "ideal"
+rate_hz = 5.0
+pos_white_sd_m = [0.5, 0.5, 1.0]
+vel_white_sd_m_s = [0.05, 0.05, 0.1]"#;
+    // The SINS starts on the truth: P0 tiny for the navigation states.
+    let extra = r#"[navigation.ekf]
+init_pos_sd_m = [0.01, 0.01, 0.01]
+init_vel_sd_m_s = [0.001, 0.001, 0.001]
+init_att_sd_deg = [0.001, 0.001, 0.001]"#;
+    let sc = Scenario::from_toml(&scenario(90.0, imu, gnss, extra), "t.toml").unwrap();
+    let runs = 50u64;
+    let blocks: [(&str, [&str; 3], [&str; 3]); 2] = [
+        (
+            "position",
+            ["err_east_m", "err_north_m", "err_up_m"],
+            ["sd_east_m", "sd_north_m", "sd_up_m"],
+        ),
+        (
+            "velocity",
+            ["err_v_east_m_s", "err_v_north_m_s", "err_v_up_m_s"],
+            ["sd_v_east_m_s", "sd_v_north_m_s", "sd_v_up_m_s"],
+        ),
+    ];
+    let mut nees = [0.0f64; 2];
+    let mut n_t = 0usize;
+    let (mut nis_sum, mut nis_n) = (0.0, 0usize);
+    for r in 0..runs {
+        let out = run(&sc.clone(), r).unwrap();
+        assert_eq!(out.status, Some(RunStatus::Ok));
+        // From 10 s on (the bias states have settled their first transient).
+        let k0 = 100;
+        let len = out.len();
+        for (b, (_, e, s)) in blocks.iter().enumerate() {
+            for j in 0..3 {
+                let ev = out.channel(e[j]).unwrap();
+                let sv = out.channel(s[j]).unwrap();
+                for k in k0..len {
+                    nees[b] += (ev[k] / sv[k]).powi(2);
+                }
+            }
+        }
+        if r == 0 {
+            n_t = len - k0;
+        }
+        for &x in out.channel("nis_gnss").unwrap() {
+            if x.is_finite() {
+                nis_sum += x;
+                nis_n += 1;
+            }
+        }
+    }
+    // Per epoch, the run-average of a χ²(m) NEES is χ²(m·runs)/runs; its
+    // 95 % band (Bar-Shalom, Li & Kirubarajan 2001, §5.4.2) is used for the
+    // time average (whose spread is smaller still).
+    let band = |m: f64| {
+        let k = m * runs as f64;
+        (
+            chi2_quantile(0.025, k) / runs as f64,
+            chi2_quantile(0.975, k) / runs as f64,
+        )
+    };
+    for (b, (name, _, _)) in blocks.iter().enumerate() {
+        let v = nees[b] / (runs as usize * n_t) as f64;
+        let (lo, hi) = band(3.0);
+        eprintln!("NEES {name}: {v:.3} (band {lo:.3}–{hi:.3})");
+        assert!(v > lo && v < hi, "NEES {name} {v} outside [{lo}, {hi}]");
+    }
+    let nis = nis_sum / nis_n as f64;
+    let (lo, hi) = band(6.0);
+    eprintln!("NIS: {nis:.3} over {nis_n} updates (band {lo:.3}–{hi:.3})");
+    assert!(nis > lo && nis < hi, "NIS {nis} outside [{lo}, {hi}]");
+}
