@@ -149,7 +149,9 @@ fn val_ekf_consistency_nees_and_nis_in_95_percent_bands() {
     use insloop_core::navigator::filter::chi2_quantile;
     // The truth IMU is exactly what the filter assumes (white noise and
     // turn-on biases drawn per run; the filter's model is the same [imu]
-    // table), the GNSS white with no latency: the filter must be consistent.
+    // table), the GNSS white with the standard receiver's 0.1 s latency
+    // (compared with the stored SINS state at the time of validity): the
+    // filter must be consistent.
     let imu = r#"preset = "ideal"
 gyro.arw_deg_rt_h = [0.3, 0.3, 0.3]
 gyro.turn_on_bias_sigma_deg_h = [20.0, 20.0, 20.0]
@@ -157,6 +159,7 @@ accel.vrw_m_s_rt_h = [0.1, 0.1, 0.1]
 accel.turn_on_bias_sigma_mg = [1.0, 1.0, 1.0]"#;
     let gnss = r#"preset = "ideal"
 rate_hz = 5.0
+latency_s = 0.1
 pos_white_sd_m = [0.5, 0.5, 1.0]
 vel_white_sd_m_s = [0.05, 0.05, 0.1]"#;
     // The SINS starts on the truth: P0 tiny for the navigation states.

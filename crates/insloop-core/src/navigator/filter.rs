@@ -148,6 +148,9 @@ pub struct Ekf {
     dt_sum: f64,
     gate: [f64; 7],
     pub stats: UpdateStats,
+    /// The navigation part of the last correction fed back (the navigator
+    /// applies it to its stored past states too).
+    pub last_dx: Option<DVector<f64>>,
 }
 
 impl Ekf {
@@ -201,6 +204,7 @@ impl Ekf {
             f_sum: V3::zeros(),
             dt_sum: 0.0,
             gate,
+            last_dx: None,
             stats: UpdateStats {
                 nis_gnss: f64::NAN,
                 nis_baro: f64::NAN,
@@ -308,14 +312,8 @@ impl Ekf {
     /// (truth = estimate − error), the sensor-error residuals into the
     /// estimates the IMU output is corrected with.
     fn feedback(&mut self, earth: &Earth, nav: &mut NavState, dx: &DVector<f64>) {
-        let (rho1, rho2) = earth.radii(nav.lat);
-        nav.lat -= dx[POS + 1] / (rho1 + nav.alt_m);
-        nav.lon -= dx[POS] / ((rho2 + nav.alt_m) * nav.lat.cos());
-        nav.alt_m -= dx[POS + 2];
-        nav.v_n -= V3::new(dx[VEL], dx[VEL + 1], dx[VEL + 2]);
-        // c_est = (I − [φ×]) c_true → c_true = exp([φ×]) c_est.
-        let phi = V3::new(dx[ATT], dx[ATT + 1], dx[ATT + 2]);
-        nav.c_nb = orthonormalise(&(dcm_from_rotvec(&phi) * nav.c_nb));
+        correct_nav(earth, nav, dx);
+        self.last_dx = Some(dx.rows(0, 9).into_owned());
         let v3 = |i: usize| V3::new(dx[i], dx[i + 1], dx[i + 2]);
         self.gyro_bias += v3(BG);
         self.accel_bias += v3(BA);
@@ -331,19 +329,26 @@ impl Ekf {
         }
     }
 
-    /// A GNSS position + velocity fix at lever arm `lever_b` (body FRD, m),
-    /// the SINS at `nav` (corrected in place), body rate `omega_ib_b`, `t_s`
-    /// the time now.
+    /// A GNSS position + velocity fix at lever arm `lever_b` (body FRD, m):
+    /// compared with `nav_valid`, the SINS state at the fix's time of
+    /// validity `t_valid_at` (stored by the navigator), and fed back into
+    /// the current state `nav`; body rate `omega_ib_b`. A residual gap
+    /// t_valid − t_valid_at (no stored state that old) is bridged to first
+    /// order with the velocity.
+    #[allow(clippy::too_many_arguments)]
     pub fn update_gnss(
         &mut self,
         earth: &Earth,
         nav: &mut NavState,
+        nav_valid: &NavState,
+        t_valid_at: f64,
         omega_ib_b: &V3,
         lever_b: &V3,
         m: &GnssMeasurement,
-        t_s: f64,
     ) {
-        let lag = (t_s - m.t_valid_s).max(0.0);
+        let lag = t_valid_at - m.t_valid_s;
+        let nav_now = nav;
+        let nav = nav_valid;
         let cl = nav.c_nb * lever_b;
         let d = earth.enu_offset_m(nav.lat, nav.lon, nav.alt_m, m.lat, m.lon, m.alt_m);
         let w_in = earth.omega_ie_n(nav.lat) + earth.transport_rate(nav.lat, nav.alt_m, &nav.v_n);
@@ -367,24 +372,27 @@ impl Ekf {
         self.stats.nis_gnss = nis;
         self.stats.gnss_ok = dx.is_some();
         match dx {
-            Some(dx) => self.feedback(earth, nav, &dx),
+            Some(dx) => self.feedback(earth, nav_now, &dx),
             None => self.stats.gnss_rejected += 1,
         }
     }
 
     /// A barometric height `alt_m` (above the ellipsoid, m) with 1σ `sd_m`,
-    /// valid at `t_valid_s`.
+    /// valid at `t_valid_s`, against the SINS state `nav_valid` stored at
+    /// `t_valid_at` (as for GNSS), fed back into `nav`.
+    #[allow(clippy::too_many_arguments)]
     pub fn update_height(
         &mut self,
         earth: &Earth,
         nav: &mut NavState,
+        nav_valid: &NavState,
+        t_valid_at: f64,
         alt_m: f64,
         sd_m: f64,
         t_valid_s: f64,
-        t_s: f64,
     ) {
-        let lag = (t_s - t_valid_s).max(0.0);
-        let z = DVector::from_element(1, nav.alt_m - nav.v_n.z * lag - alt_m);
+        let lag = t_valid_at - t_valid_s;
+        let z = DVector::from_element(1, nav_valid.alt_m - nav_valid.v_n.z * lag - alt_m);
         let h = self.model.h_baro_height();
         let r = DMatrix::from_element(1, 1, sd_m.max(self.cfg.min_baro_sd_m).powi(2));
         let (nis, dx) = self.update(&z, &h, &r);
@@ -402,16 +410,18 @@ impl Ekf {
         &mut self,
         earth: &Earth,
         nav: &mut NavState,
+        nav_valid: &NavState,
+        t_valid_at: f64,
         m: &BaroMeasurement,
-        t_s: f64,
     ) {
         self.update_height(
             earth,
             nav,
+            nav_valid,
+            t_valid_at,
             m.pressure_alt_m,
             m.pressure_alt_sd_m,
             m.t_valid_s,
-            t_s,
         );
     }
 
@@ -444,6 +454,19 @@ impl Ekf {
         let var = |j: &V3| (j.transpose() * pa * j)[(0, 0)].max(0.0).sqrt();
         [var(&jh), var(&jp), var(&jr)]
     }
+}
+
+/// Remove the navigation part of an error estimate `dx` (δr, δv, φ first)
+/// from a SINS state: truth = estimate − error; c_est = (I − [φ×]) c_true →
+/// c_true = exp([φ×]) c_est.
+pub fn correct_nav(earth: &Earth, nav: &mut NavState, dx: &DVector<f64>) {
+    let (rho1, rho2) = earth.radii(nav.lat);
+    nav.lat -= dx[POS + 1] / (rho1 + nav.alt_m);
+    nav.lon -= dx[POS] / ((rho2 + nav.alt_m) * nav.lat.cos());
+    nav.alt_m -= dx[POS + 2];
+    nav.v_n -= V3::new(dx[VEL], dx[VEL + 1], dx[VEL + 2]);
+    let phi = V3::new(dx[ATT], dx[ATT + 1], dx[ATT + 2]);
+    nav.c_nb = orthonormalise(&(dcm_from_rotvec(&phi) * nav.c_nb));
 }
 
 /// χ²(m) quantile at probability p: Wilson–Hilferty,

@@ -63,6 +63,35 @@ pub struct Aiding {
     pub use_baro: bool,
     /// Use GNSS updates.
     pub use_gnss: bool,
+    /// Past SINS states (time, state), newest last, kept for
+    /// `history_len` steps: delayed measurements are compared with the
+    /// state at their time of validity.
+    pub history: std::collections::VecDeque<(f64, NavState)>,
+    pub history_len: usize,
+}
+
+impl Aiding {
+    /// The stored state nearest to (not after) `t_valid` (the oldest if
+    /// none is that old) and its time.
+    fn state_at(&self, t_valid: f64) -> (f64, NavState) {
+        let mut best = self.history[0];
+        for &(t, s) in &self.history {
+            if t <= t_valid + 1e-9 {
+                best = (t, s);
+            }
+        }
+        best
+    }
+
+    /// Apply the last feedback to the stored states too (their errors are
+    /// the current one's to first order).
+    fn shift_history(&mut self, earth: &crate::earth::Earth) {
+        if let Some(dx) = self.ekf.last_dx.take() {
+            for (_, s) in self.history.iter_mut() {
+                filter::correct_nav(earth, s, &dx);
+            }
+        }
+    }
 }
 
 impl Navigator {
@@ -154,19 +183,28 @@ impl Navigator {
         }
         if let Some(f) = &mut self.aiding {
             let earth = self.ins.earth;
+            if f.history.len() >= f.history_len.max(1) {
+                f.history.pop_front();
+            }
+            f.history.push_back((m.t_s, *self.ins.state()));
             if let (true, Some(g)) = (f.use_gnss, &m.gnss) {
                 let lever = f.gnss_lever_b_m;
+                let (tv, sv) = f.state_at(g.t_valid_s);
                 f.ekf.update_gnss(
                     &earth,
                     self.ins.state_mut(),
+                    &sv,
+                    tv,
                     &self.rates.0,
                     &lever,
                     g,
-                    m.t_s,
                 );
+                f.shift_history(&earth);
             }
             if let (true, Some(b)) = (f.use_baro, &m.baro) {
-                f.ekf.update_baro(&earth, self.ins.state_mut(), b, m.t_s);
+                let (tv, sv) = f.state_at(b.t_valid_s);
+                f.ekf.update_baro(&earth, self.ins.state_mut(), &sv, tv, b);
+                f.shift_history(&earth);
             }
         }
     }

@@ -87,6 +87,13 @@ impl Sim {
                     .map_or(V3::zeros(), |g| V3::from(g.lever_arm_b_m)),
                 use_gnss: sc.sensors.gnss.is_some(),
                 use_baro: sc.ins.vertical == VerticalChannel::Baro,
+                history: Default::default(),
+                // Enough past states for the longest sensor latency.
+                history_len: {
+                    let g = sc.sensors.gnss.as_ref().map_or(0.0, |g| g.latency_s);
+                    let b = sc.sensors.baro.as_ref().map_or(0.0, |b| b.latency_s);
+                    (g.max(b) / dt).ceil() as usize + 2
+                },
             });
         }
         let sensors = Sensors::new(
