@@ -230,3 +230,75 @@ init_att_sd_deg = [0.001, 0.001, 0.001]"#;
     eprintln!("NIS: {nis:.3} over {nis_n} updates (band {lo:.3}–{hi:.3})");
     assert!(nis > lo && nis < hi, "NIS {nis} outside [{lo}, {hi}]");
 }
+
+#[test]
+fn val_ekf_outage_error_inside_3_sigma_and_drift_as_predicted() {
+    use insloop_core::navigator::filter::chi2_quantile;
+    // As the consistency test, with the GNSS lost for 60 s (t = 60–120 s;
+    // availability changes at the 5-Hz epochs, so rows from 60.3 s on;
+    // a turn inside it) and 50 runs: during the outage the true horizontal
+    // errors must stay inside ±3σ at least 99 % of the time (per component
+    // over all runs and rows), and at the end of the outage the drift must
+    // match the covariance: the run-mean of (e_E/σ_E)² + (e_N/σ_N)² inside
+    // the 95 % band of χ²(2·runs)/runs.
+    let imu = r#"preset = "ideal"
+gyro.arw_deg_rt_h = [0.3, 0.3, 0.3]
+gyro.turn_on_bias_sigma_deg_h = [20.0, 20.0, 20.0]
+accel.vrw_m_s_rt_h = [0.1, 0.1, 0.1]
+accel.turn_on_bias_sigma_mg = [1.0, 1.0, 1.0]"#;
+    let gnss = r#"preset = "ideal"
+rate_hz = 5.0
+latency_s = 0.1
+pos_white_sd_m = [0.5, 0.5, 1.0]
+vel_white_sd_m_s = [0.05, 0.05, 0.1]
+outages_s = [[60.0, 120.0]]"#;
+    let extra = r#"[navigation.ekf]
+init_pos_sd_m = [0.01, 0.01, 0.01]
+init_vel_sd_m_s = [0.001, 0.001, 0.001]
+init_att_sd_deg = [0.001, 0.001, 0.001]"#;
+    let sc = Scenario::from_toml(&scenario(130.0, imu, gnss, extra), "t.toml").unwrap();
+    let runs = 50u64;
+    let (mut inside, mut total) = (0usize, 0usize);
+    let mut end_nees = 0.0;
+    let mut worst_drift: f64 = 0.0;
+    for r in 0..runs {
+        let out = run(&sc.clone(), r).unwrap();
+        assert_eq!(out.status, Some(RunStatus::Ok));
+        let t = &out.t_s;
+        let ok = out.channel("gnss_ok").unwrap();
+        let (ee, en) = (
+            out.channel("err_east_m").unwrap(),
+            out.channel("err_north_m").unwrap(),
+        );
+        let (se, sn) = (
+            out.channel("sd_east_m").unwrap(),
+            out.channel("sd_north_m").unwrap(),
+        );
+        let mut k_end = 0;
+        for k in 0..t.len() {
+            if t[k] > 60.3 && t[k] < 120.0 {
+                assert_eq!(ok[k], 0.0, "gnss_ok during the outage at t = {}", t[k]);
+                for (e, s) in [(ee[k], se[k]), (en[k], sn[k])] {
+                    total += 1;
+                    inside += usize::from(e.abs() <= 3.0 * s);
+                }
+                k_end = k;
+            }
+        }
+        end_nees += (ee[k_end] / se[k_end]).powi(2) + (en[k_end] / sn[k_end]).powi(2);
+        worst_drift = worst_drift.max(ee[k_end].hypot(en[k_end]));
+    }
+    let frac = inside as f64 / total as f64;
+    let m = end_nees / runs as f64;
+    let k = 2.0 * runs as f64;
+    let (lo, hi) = (
+        chi2_quantile(0.025, k) / runs as f64,
+        chi2_quantile(0.975, k) / runs as f64,
+    );
+    eprintln!("outage: {frac:.4} inside ±3σ; end NEES {m:.3} (band {lo:.3}–{hi:.3}); worst drift {worst_drift:.1} m");
+    assert!(frac >= 0.99, "only {frac} of the outage inside ±3σ");
+    assert!(
+        m > lo && m < hi,
+        "end-of-outage NEES {m} outside [{lo}, {hi}]"
+    );
+}
