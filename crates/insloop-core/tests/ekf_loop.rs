@@ -302,3 +302,44 @@ init_att_sd_deg = [0.001, 0.001, 0.001]"#;
         "end-of-outage NEES {m} outside [{lo}, {hi}]"
     );
 }
+
+#[test]
+fn val_gnss_outage_scenario_completes_for_50_seeds() {
+    use rayon::prelude::*;
+    // The built-in gnss-outage scenario, shortened to 240 s with a 2-min
+    // outage (60–180 s) to keep the test short: every one of 50 runs must
+    // complete (no ground impact, no divergence) and the filter must hold
+    // the aircraft within a kilometre of the truth.
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../python/insloop/scenarios/gnss-outage.toml"
+    );
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut t: toml::Table = toml::from_str(&text).unwrap();
+    t.insert("duration_s".into(), 240.0.into());
+    let gnss = t["sensors"].as_table().unwrap()["gnss"].clone();
+    let mut gnss = gnss.as_table().unwrap().clone();
+    gnss.insert(
+        "outages_s".into(),
+        toml::Value::Array(vec![toml::Value::Array(vec![60.0.into(), 180.0.into()])]),
+    );
+    t.get_mut("sensors")
+        .unwrap()
+        .as_table_mut()
+        .unwrap()
+        .insert("gnss".into(), gnss.into());
+    let sc = Scenario::from_table(t, "gnss-outage.toml").unwrap();
+    let worst: Vec<f64> = (0..50u64)
+        .into_par_iter()
+        .map(|r| {
+            let out = run(&sc, r).unwrap();
+            assert_eq!(out.status, Some(RunStatus::Ok), "run {r}");
+            let e = out.channel("err_east_m").unwrap();
+            let n = out.channel("err_north_m").unwrap();
+            e.iter().zip(n).fold(0.0f64, |m, (a, b)| m.max(a.hypot(*b)))
+        })
+        .collect();
+    let w = worst.iter().fold(0.0f64, |m, x| m.max(*x));
+    eprintln!("gnss-outage (short), 50 runs: worst horizontal error {w:.1} m");
+    assert!(w < 1000.0, "worst horizontal error {w} m");
+}
