@@ -19,9 +19,9 @@
 //! - Gating: a measurement whose normalised innovation squared
 //!   NIS = zᵀ S⁻¹ z exceeds the χ²(m) quantile at `gate_probability` is
 //!   rejected (Groves §17.3.1, innovation filtering).
-//! - Latency: a measurement valid at t_v delivered at t is compared with the
-//!   SINS position extrapolated back, r̂(t) − v̂ (t − t_v) (first order; the
-//!   velocity is compared without correction).
+//! - Latency: a measurement valid at t_v is compared with the SINS state the
+//!   navigator stored at t_v (z and H there) and the correction is applied
+//!   to the current state (the error changes little over the latency).
 
 use crate::attitude::{dcm_from_rotvec, orthonormalise, V3};
 use crate::earth::Earth;
