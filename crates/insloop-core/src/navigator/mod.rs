@@ -51,6 +51,49 @@ pub struct Navigator {
     rates: (V3, V3),
     airspeed_m_s: f64,
     aiding: Option<Box<Aiding>>,
+    baro_loop: Option<BaroLoop>,
+}
+
+/// The classical third-order barometric damping of the vertical channel
+/// (`ins.vertical = "baro"` without a filter): with e = ĥ − h_baro,
+/// ḣ = v_U − k1 e, v̇_U = a_U − k2 e − δa, δȧ = k3 e (Widnall & Sinha,
+/// IEEE TAES 16(5), 1980; Titterton & Weston 2nd ed. §4.4.3). The loop's
+/// characteristic polynomial s³ + k1 s² + (k2 − 2g/R) s + k3 (the free
+/// channel's positive feedback 2g/R = κ²) is set to (s + 1/τ)³:
+/// k1 = 3/τ, k2 = 3/τ² + 2g/R, k3 = 1/τ³. The error is held between
+/// barometer samples.
+#[derive(Clone, Copy, Debug)]
+pub struct BaroLoop {
+    k: [f64; 3],
+    /// Latest ĥ − h_baro, m (0 before the first sample).
+    e_m: f64,
+    /// Estimated vertical acceleration error, m/s².
+    accel_err_m_s2: f64,
+}
+
+impl BaroLoop {
+    /// A loop with time constant `tau_s` (all three poles at −1/τ).
+    pub fn new(tau_s: f64) -> Self {
+        // 2g/R at the surface (the loop is insensitive to its exact value).
+        let kappa2 = 2.0 * 9.80665 / 6.371e6;
+        Self {
+            k: [
+                3.0 / tau_s,
+                3.0 / (tau_s * tau_s) + kappa2,
+                1.0 / (tau_s * tau_s * tau_s),
+            ],
+            e_m: 0.0,
+            accel_err_m_s2: 0.0,
+        }
+    }
+
+    #[inline]
+    fn correct(&mut self, nav: &mut NavState, dt: f64) {
+        let e = self.e_m;
+        self.accel_err_m_s2 += self.k[2] * e * dt;
+        nav.alt_m -= self.k[0] * e * dt;
+        nav.v_n.z -= (self.k[1] * e + self.accel_err_m_s2) * dt;
+    }
 }
 
 /// The filter and what it needs to use the measurements.
@@ -106,7 +149,14 @@ impl Navigator {
             rates: rates0,
             airspeed_m_s: airspeed0_m_s,
             aiding: None,
+            baro_loop: None,
         }
+    }
+
+    /// The same navigator with the third-order barometric loop.
+    pub fn with_baro_loop(mut self, l: BaroLoop) -> Self {
+        self.baro_loop = Some(l);
+        self
     }
 
     /// The same navigator with an aiding filter.
@@ -160,6 +210,9 @@ impl Navigator {
                 self.rates = (a, b);
             }
         }
+        if let Some(l) = &mut self.baro_loop {
+            l.correct(self.ins.state_mut(), dt);
+        }
         if let Some(f) = &mut self.aiding {
             let (w, fb) = self.rates;
             f.ekf
@@ -180,6 +233,9 @@ impl Navigator {
         }
         if let Some(v) = m.airspeed_m_s {
             self.airspeed_m_s = v;
+        }
+        if let (Some(l), Some(b)) = (&mut self.baro_loop, &m.baro) {
+            l.e_m = self.ins.state().alt_m - b.pressure_alt_m;
         }
         if let Some(f) = &mut self.aiding {
             let earth = self.ins.earth;

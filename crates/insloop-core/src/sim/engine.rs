@@ -96,6 +96,11 @@ impl Sim {
                 },
             });
         }
+        if sc.navigation.filter == FilterKind::None && sc.ins.vertical == VerticalChannel::Baro {
+            navigator = navigator.with_baro_loop(crate::navigator::BaroLoop::new(
+                sc.navigation.baro_loop_tau_s,
+            ));
+        }
         let sensors = Sensors::new(
             Pitot::new(&sc.flight.air_data, airspeed0, sc.seed, run),
             &sc.sensors,

@@ -108,6 +108,9 @@ pub struct NavigationConfig {
     pub source: NavSource,
     pub filter: FilterKind,
     pub ekf: EkfConfig,
+    /// Time constant of the third-order barometric loop (`ins.vertical =
+    /// "baro"` with `filter = "none"`), s.
+    pub baro_loop_tau_s: f64,
     /// The filter's IMU assumptions as written (preset and overrides).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub filter_imu: Option<toml::Table>,
@@ -119,6 +122,7 @@ impl Default for NavigationConfig {
             source: NavSource::Sins,
             filter: FilterKind::None,
             ekf: EkfConfig::default(),
+            baro_loop_tau_s: 20.0,
             filter_imu: None,
         }
     }
@@ -347,6 +351,13 @@ impl Scenario {
             }
         }
         f.navigation.ekf.validate("navigation.ekf")?;
+        let tau = f.navigation.baro_loop_tau_s;
+        if !(tau.is_finite() && (1.0..=1000.0).contains(&tau)) {
+            return Err(Error::config(
+                "navigation.baro_loop_tau_s",
+                format!("{tau} must be in [1, 1000] s"),
+            ));
+        }
         let filter_imu = match &f.navigation.filter_imu {
             None => imu.clone(),
             Some(t) => {
