@@ -100,12 +100,26 @@ def test_names_reads_the_core_registry():
 def test_a_run_records_exactly_the_registry_in_order():
     sc = insloop.load_scenario("thesis-tc", {"duration_s": 3.0})
     ds = insloop.run(sc).dataset
-    row = [c["name"] for c in _core.channels() if c["group"] != "statistic"]
+    row = [c["name"] for c in _core.channels() if c["group"] not in ("statistic", "filter")]
     assert list(ds.data_vars) == row
     stats = [c["name"] for c in _core.channels() if c["group"] == "statistic"]
     assert all(s in ds.attrs for s in stats)
     for v in row:
         assert ds[v].attrs["units"] == names.VARIABLES[v][0]
+
+
+def test_a_filtered_run_appends_the_filter_channels():
+    # The filter group appears only with navigation.filter = "ekf", after the row.
+    sc = insloop.load_scenario("gnss-outage", {"duration_s": 3.0})
+    ds = insloop.run(sc).dataset
+    row = [c["name"] for c in _core.channels() if c["group"] not in ("statistic", "filter")]
+    filt = [c["name"] for c in _core.channels() if c["group"] == "filter"]
+    assert filt and list(ds.data_vars) == row + filt
+    for v in filt:
+        assert ds[v].attrs["units"] == names.VARIABLES[v][0]
+    # 3 s of 5-Hz fixes: the receiver has a fix and the 5-m prior shrank.
+    assert float(ds.gnss_ok[-1]) == 1.0
+    assert float(ds.sd_east_m[-1]) < 0.5 * float(ds.sd_east_m[0])
 
 
 def test_a_run_records_the_registry_meaning_of_each_channel():
