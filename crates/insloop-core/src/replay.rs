@@ -10,9 +10,13 @@
 use crate::attitude::V3;
 use crate::earth::Earth;
 use crate::error::{Error, Result};
+use crate::imu::ImuParams;
 use crate::ins::{Algorithm, Ins, SampleForm, VerticalChannel, VerticalRef};
 use crate::nav::{runaway, Divergence, NavState};
-use crate::navigator::{ImuSample, Navigator};
+use crate::navigator::filter::{Ekf, EkfConfig};
+use crate::navigator::{Aiding, ImuSample, Navigator};
+use crate::sensors::baro::BaroMeasurement;
+use crate::sensors::gnss::GnssMeasurement;
 use crate::sensors::{HeightMeasurement, Measurements};
 use crate::thermal::Compensator;
 
@@ -63,6 +67,45 @@ pub struct ReplayOutput {
     pub states: Vec<NavState>,
     /// Stepping stopped here; the states up to the last finite one are kept.
     pub diverged: Option<Divergence>,
+    /// With aiding: the filter's 1σ of (δr ENU m, δv ENU m/s, φ ENU rad) at
+    /// each kept state (empty without aiding).
+    pub nav_sd: Vec<[f64; 9]>,
+}
+
+/// Aiding of a replay: recorded GNSS fixes and barometric heights (each
+/// sorted by its time of validity and delivered at the first IMU row at or
+/// after it), the filter's settings and IMU assumptions.
+#[derive(Clone, Debug)]
+pub struct ReplayAiding<'a> {
+    pub gnss: &'a [GnssMeasurement],
+    pub baro: &'a [BaroMeasurement],
+    pub ekf: EkfConfig,
+    pub imu: ImuParams,
+    /// GNSS antenna lever arm, body FRD, m.
+    pub lever_b_m: V3,
+}
+
+/// Check one measurement stream: finite, strictly increasing times inside
+/// the IMU's span; errors name the stream and the row.
+fn check_stream(name: &str, t: impl Iterator<Item = f64>, t0: f64, t1: f64) -> Result<()> {
+    let mut prev = f64::NEG_INFINITY;
+    for (k, tk) in t.enumerate() {
+        if !tk.is_finite() {
+            return Err(Error::input(format!("{name} row {k}: t_s is not finite")));
+        }
+        if tk <= prev {
+            return Err(Error::input(format!(
+                "{name} row {k}: t_s = {tk} is not after the previous time {prev} (times must increase strictly)"
+            )));
+        }
+        if tk < t0 || tk > t1 {
+            return Err(Error::input(format!(
+                "{name} row {k}: t_s = {tk} is outside the IMU log's span [{t0}, {t1}]"
+            )));
+        }
+        prev = tk;
+    }
+    Ok(())
 }
 
 /// Run the SINS over `log` whose row times are `t_s`. `vref`, if given, holds
@@ -75,6 +118,23 @@ pub fn replay(
     log: ImuLog<'_>,
     vref: Option<&[VerticalRef]>,
     opt: ReplayOptions,
+) -> Result<ReplayOutput> {
+    replay_aided(earth, init, t_init, t_s, log, vref, opt, None)
+}
+
+/// [`replay`] with an error-state filter aided by recorded GNSS fixes and
+/// barometric heights (`aiding`; None: the free SINS, as `replay`). The
+/// barometer is used when `opt.vertical` is `Baro`.
+#[allow(clippy::too_many_arguments)]
+pub fn replay_aided(
+    earth: Earth,
+    init: NavState,
+    t_init: f64,
+    t_s: &[f64],
+    log: ImuLog<'_>,
+    vref: Option<&[VerticalRef]>,
+    opt: ReplayOptions,
+    aiding: Option<ReplayAiding<'_>>,
 ) -> Result<ReplayOutput> {
     let n = t_s.len();
     let cols = log.columns();
@@ -136,14 +196,54 @@ pub fn replay(
         ImuLog::Increments { .. } => (SampleForm::Increments, (V3::zeros(), V3::zeros())),
     };
     let mut nav = Navigator::new(ins, Compensator::disabled(), rates0, f64::NAN);
+    let (gnss, baro): (&[GnssMeasurement], &[BaroMeasurement]) = match &aiding {
+        None => (&[], &[]),
+        Some(a) => {
+            let t1 = t_s.last().copied().unwrap_or(t_init);
+            check_stream("gnss", a.gnss.iter().map(|m| m.t_valid_s), t_init, t1)?;
+            check_stream("baro", a.baro.iter().map(|m| m.t_valid_s), t_init, t1)?;
+            for (k, m) in a.gnss.iter().enumerate() {
+                let vals = [m.lat, m.lon, m.alt_m, m.v_n.x, m.v_n.y, m.v_n.z];
+                if vals
+                    .iter()
+                    .chain(&m.pos_sd_m)
+                    .chain(&m.vel_sd_m_s)
+                    .any(|x| !x.is_finite())
+                {
+                    return Err(Error::input(format!("gnss row {k}: value is not finite")));
+                }
+            }
+            for (k, m) in a.baro.iter().enumerate() {
+                if !(m.pressure_alt_m.is_finite() && m.pressure_alt_sd_m.is_finite()) {
+                    return Err(Error::input(format!("baro row {k}: value is not finite")));
+                }
+            }
+            let mean_dt = (t1 - t_init) / n.max(1) as f64;
+            nav = nav.with_aiding(Aiding {
+                ekf: Ekf::new(&a.ekf, &a.imu, mean_dt),
+                gnss_lever_b_m: a.lever_b_m,
+                use_gnss: !a.gnss.is_empty(),
+                use_baro: opt.vertical == VerticalChannel::Baro,
+                history: Default::default(),
+                // Measurements are delivered within one row of their time.
+                history_len: 3,
+            });
+            (a.gnss, a.baro)
+        }
+    };
+    let (mut ig, mut ib) = (0usize, 0usize);
     let cap = n / opt.every + 2;
     let mut out = ReplayOutput {
         t_s: Vec::with_capacity(cap),
         states: Vec::with_capacity(cap),
         diverged: None,
+        nav_sd: Vec::new(),
     };
     out.t_s.push(t_init);
     out.states.push(init);
+    if let Some(a) = nav.aiding() {
+        out.nav_sd.push(a.ekf.nav_sd());
+    }
     let mut t_prev = t_init;
     for k in first..n {
         let dt = t_s[k] - t_prev;
@@ -157,14 +257,28 @@ pub fn replay(
             },
             f64::NAN,
         );
+        let mut m = Measurements {
+            t_s: t_s[k],
+            ..Measurements::default()
+        };
         if let Some(r) = vref {
-            nav.aid(&Measurements {
-                height: Some(HeightMeasurement {
-                    alt_m: r[k].alt_m,
-                    v_up_m_s: r[k].v_up_m_s,
-                }),
-                ..Measurements::default()
+            m.height = Some(HeightMeasurement {
+                alt_m: r[k].alt_m,
+                v_up_m_s: r[k].v_up_m_s,
             });
+        }
+        // At most one fix per row: the newest that is due (older due fixes
+        // of a log faster than the IMU are skipped).
+        while ig < gnss.len() && gnss[ig].t_valid_s <= t_s[k] + 1e-9 {
+            m.gnss = Some(gnss[ig]);
+            ig += 1;
+        }
+        while ib < baro.len() && baro[ib].t_valid_s <= t_s[k] + 1e-9 {
+            m.baro = Some(baro[ib]);
+            ib += 1;
+        }
+        if vref.is_some() || nav.aiding().is_some() {
+            nav.aid(&m);
         }
         t_prev = t_s[k];
         if let Some(reason) = runaway(nav.state()) {
@@ -178,6 +292,9 @@ pub fn replay(
         if step % opt.every == 0 || k + 1 == n {
             out.t_s.push(t_s[k]);
             out.states.push(*nav.state());
+            if let Some(a) = nav.aiding() {
+                out.nav_sd.push(a.ekf.nav_sd());
+            }
         }
     }
     Ok(out)
