@@ -33,6 +33,10 @@ def run_ins(
     vref_alt_m: _F | None = None,
     vref_v_up_m_s: _F | None = None,
     every: int = 1,
+    gnss: _F | None = None,
+    baro: _F | None = None,
+    imu_model_toml: str | None = None,
+    lever_arm_b_m: list[float] = ...,
 ) -> dict[str, _F]: ...
 def nav_errors(ins: _F, truth: _F, earth: str = "krasovsky") -> _F: ...
 def ideal_imu_batch(geo: _F, euler: _F, earth: str = "krasovsky") -> tuple[_F, _F, _F]: ...

@@ -26,7 +26,7 @@ from .tables import read_table, read_toml, where
 ALGORITHMS = ("increments", "seed")
 EARTHS = ("krasovsky", "wgs84", "pz90")
 GRAVITIES = ("helmert", "somigliana")
-VERTICALS = ("inertial", "fixed")
+VERTICALS = ("inertial", "fixed", "baro")
 
 # Units people log in; each maps to the hint we give.
 _UNIT_HINTS = {
@@ -250,6 +250,161 @@ def read_truth(truth: Any) -> dict[str, np.ndarray]:
     return {k: cols[k] for k in INIT_KEYS}
 
 
+GNSS_POSITION = ("lat_deg", "lon_deg", "alt_m")
+GNSS_VELOCITY = ("v_east_m_s", "v_north_m_s", "v_up_m_s")
+# Defaults when a GNSS file gives no per-row sigma: the standard receiver's
+# totals (sensors/gnss.rs, GnssConfig::standard).
+GNSS_DEFAULT_POS_SD_M = (2.06, 2.06, 4.12)
+GNSS_DEFAULT_VEL_SD_M_S = (0.05, 0.05, 0.1)
+BARO_DEFAULT_SD_M = 0.5
+
+
+def _check_rows(
+    src: str, fmt: str, cols: dict[str, np.ndarray], names: list[str], t0: float, t1: float
+) -> None:
+    """Finite values, strictly increasing t_s inside [t0, t1]: errors name line and column."""
+    for c in names:
+        bad = np.flatnonzero(~np.isfinite(cols[c]))
+        if bad.size:
+            i = int(bad[0])
+            raise InputError(
+                f"{src}: {where(fmt, i)}, column '{c}': value is {float(cols[c][i])} (not finite)"
+            )
+    t = cols["t_s"]
+    d = np.diff(t)
+    bad = np.flatnonzero(d <= 0)
+    if bad.size:
+        i = int(bad[0]) + 1
+        raise InputError(
+            f"{src}: {where(fmt, i)}, column 't_s': {float(t[i])!r} is not after the previous time "
+            f"{float(t[i - 1])!r} (times must increase strictly)"
+        )
+    out = np.flatnonzero((t < t0 - 1e-9) | (t > t1 + 1e-9))
+    if out.size:
+        i = int(out[0])
+        raise InputError(
+            f"{src}: {where(fmt, i)}, column 't_s': {float(t[i])!r} is outside the IMU log's span [{t0!r}, {t1!r}]"
+        )
+
+
+def read_gnss(gnss: Any, ini: dict[str, float], t0: float, t1: float) -> np.ndarray:
+    """A checked GNSS table as the (N, 13) rows `_core.run_ins` takes."""
+    cols, fmt, src = _columns_of(gnss, "gnss")
+    missing = [c for c in ("t_s", *GNSS_POSITION) if c not in cols]
+    if missing:
+        raise InputError(
+            f"{src}: missing column(s) {', '.join(missing)} (a GNSS file has t_s, lat_deg, lon_deg, alt_m)"
+        )
+    has_v = [c in cols for c in GNSS_VELOCITY]
+    if any(has_v) and not all(has_v):
+        raise InputError(f"{src}: give all of {', '.join(GNSS_VELOCITY)} or none")
+    if not all(has_v):
+        raise InputError(
+            f"{src}: the velocity columns {', '.join(GNSS_VELOCITY)} are needed (position-only aiding is not supported yet)"
+        )
+    names = ["t_s", *GNSS_POSITION, *GNSS_VELOCITY]
+    n = cols["t_s"].size
+    if "pos_sd_m" in cols:
+        sd = [cols["pos_sd_m"], cols["pos_sd_m"], cols["pos_sd_m"]]
+        names.append("pos_sd_m")
+    elif all(f"pos_sd_{a}_m" in cols for a in ("east", "north", "up")):
+        sd = [cols[f"pos_sd_{a}_m"] for a in ("east", "north", "up")]
+        names += [f"pos_sd_{a}_m" for a in ("east", "north", "up")]
+    else:
+        sd = [np.full(n, x) for x in GNSS_DEFAULT_POS_SD_M]
+    if "vel_sd_m_s" in cols:
+        vsd = [cols["vel_sd_m_s"]] * 3
+        names.append("vel_sd_m_s")
+    else:
+        vsd = [np.full(n, x) for x in GNSS_DEFAULT_VEL_SD_M_S]
+    _check_rows(src, fmt, cols, names, t0, t1)
+    lat, lon = cols["lat_deg"], cols["lon_deg"]
+    bad = np.flatnonzero((np.abs(lat) > 90.0) | (np.abs(lon) > 360.0))
+    if bad.size:
+        i = int(bad[0])
+        raise InputError(
+            f"{src}: {where(fmt, i)}, columns lat_deg/lon_deg: ({lat[i]}, {lon[i]}) is not a position in degrees"
+        )
+    # Degrees given in radians: the fix would sit ~57 times closer to (0, 0)
+    # than the initial state says.
+    if (
+        abs(float(lat[0]) - ini["lat_deg"]) > 1.0
+        and abs(np.degrees(float(lat[0])) - ini["lat_deg"]) < 1.0
+    ):
+        raise InputError(
+            f"{src}: {where(fmt, 0)}, column 'lat_deg': {float(lat[0])!r} looks like radians "
+            f"(the initial latitude is {ini['lat_deg']!r} deg): convert to degrees"
+        )
+    return np.ascontiguousarray(
+        np.column_stack(
+            [
+                cols["t_s"],
+                np.radians(lat),
+                np.radians(lon),
+                cols["alt_m"],
+                *(cols[c] for c in GNSS_VELOCITY),
+                *sd,
+                *vsd,
+            ]
+        )
+    )
+
+
+def read_baro(baro: Any, t0: float, t1: float) -> np.ndarray:
+    """A checked barometer table as (N, 3) rows [t_s, height m, sigma m]."""
+    cols, fmt, src = _columns_of(baro, "baro")
+    if "t_s" not in cols or not ("baro_alt_m" in cols or "pressure_pa" in cols):
+        raise InputError(f"{src}: a baro file has t_s and baro_alt_m or pressure_pa")
+    key = "baro_alt_m" if "baro_alt_m" in cols else "pressure_pa"
+    _check_rows(src, fmt, cols, ["t_s", key], t0, t1)
+    if key == "pressure_pa":
+        p = cols[key]
+        bad = np.flatnonzero((p < 100.0) | (p > 120000.0))
+        if bad.size:
+            i = int(bad[0])
+            raise InputError(
+                f"{src}: {where(fmt, i)}, column 'pressure_pa': {float(p[i])} is not a pressure in Pa"
+            )
+        # Standard-atmosphere pressure altitude (troposphere; USSA 1976).
+        h = 44330.77 * (1.0 - (p / 101325.0) ** 0.190263)
+    else:
+        h = cols[key]
+    return np.ascontiguousarray(
+        np.column_stack([cols["t_s"], h, np.full(h.size, BARO_DEFAULT_SD_M)])
+    )
+
+
+def _imu_model_toml(imu_model: Any) -> str | None:
+    """The filter's IMU model as TOML text of an [imu]-style table."""
+    if imu_model is None:
+        return None
+    if isinstance(imu_model, str) and not imu_model.endswith(".toml"):
+        return f'preset = "{imu_model}"\n'
+    data = imu_model if isinstance(imu_model, dict) else read_toml(imu_model)
+    table = data.get("imu", data)
+    lines = []
+
+    def emit(prefix: str, t: dict[str, Any]) -> None:
+        for k, v in t.items():
+            if isinstance(v, dict):
+                emit(f"{prefix}{k}.", v)
+            else:
+                lines.append(f"{prefix}{k} = {_toml_value(v)}")
+
+    emit("", table)
+    return "\n".join(lines) + "\n"
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, str):
+        return '"' + v.replace('"', '\\"') + '"'
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    return repr(float(v)) if isinstance(v, float) else str(v)
+
+
 def _interp_truth(truth: dict[str, np.ndarray], t: np.ndarray) -> np.ndarray:
     """Truth at times t as (N, 9) in degrees/m/m/s; NaN outside its span.
     Angles are unwrapped before interpolation."""
@@ -287,6 +442,10 @@ def replay(
     vertical: str = "inertial",
     output_rate_hz: float | None = None,
     gravity: str | None = None,
+    gnss: Any = None,
+    baro: Any = None,
+    imu_model: Any = None,
+    lever_arm_b_m: tuple[float, float, float] = (0.0, 0.0, 0.0),
 ) -> Result:
     """Run the SINS over an IMU log and return a :class:`~insloop.result.Result`.
 
@@ -298,6 +457,13 @@ def replay(
     the output (default: every IMU interval). `gravity` overrides the
     ellipsoid's normal-gravity formula ("helmert" or "somigliana"; default:
     Helmert with Krasovsky, Somigliana with WGS-84 and PZ-90.11).
+
+    Aiding (the error-state EKF): `gnss` is a table with ``t_s``, ``lat_deg``,
+    ``lon_deg``, ``alt_m``, ``v_east_m_s``, ``v_north_m_s``, ``v_up_m_s`` and
+    optionally ``pos_sd_m`` or ``pos_sd_{east,north,up}_m`` and ``vel_sd_m_s``;
+    `baro` a table with ``t_s`` and ``baro_alt_m`` or ``pressure_pa`` (used
+    with ``vertical="baro"``); `imu_model` the filter's IMU assumptions: a
+    preset name or a TOML file with an ``[imu]`` table (default "ideal").
     """
     for name, value, allowed in (
         ("algorithm", algorithm, ALGORITHMS),
@@ -341,6 +507,12 @@ def replay(
             )
         vref_alt, vref_vup = np.ascontiguousarray(tr[:, 2]), np.ascontiguousarray(tr[:, 5])
     init_rad = _rad(np.array([[ini[k] for k in NAV_SUFFIXES]]))[0]
+    gnss_rows = read_gnss(gnss, ini, float(t_init), float(t[-1])) if gnss is not None else None
+    baro_rows = read_baro(baro, float(t_init), float(t[-1])) if baro is not None else None
+    if vertical == "baro" and baro_rows is None:
+        raise ConfigError("vertical='baro' needs a barometer file (baro=...)")
+    model_toml = _imu_model_toml(imu_model)
+    aided = gnss_rows is not None or baro_rows is not None
     out = _core.run_ins(
         np.ascontiguousarray(t),
         log.a,
@@ -354,6 +526,10 @@ def replay(
         vref_alt,
         vref_vup,
         every,
+        gnss=gnss_rows,
+        baro=baro_rows,
+        imu_model_toml=model_toml,
+        lever_arm_b_m=[float(x) for x in lever_arm_b_m],
     )
     ins_rad = np.column_stack(
         [out["lat_rad"], out["lon_rad"], out["alt_m"], out["v_n_m_s"], out["euler_rad"]]
@@ -375,6 +551,13 @@ def replay(
     }
     if log.ignored_columns:
         attrs["ignored_columns"] = ", ".join(log.ignored_columns)
+    if aided:
+        attrs["filter"] = "ekf"
+        sd = out["nav_sd"]
+        for i, k in enumerate(
+            ("sd_east_m", "sd_north_m", "sd_up_m", "sd_v_east_m_s", "sd_v_north_m_s", "sd_v_up_m_s")
+        ):
+            variables[k] = sd[:, i]
     if ref is not None:
         true_nav = _interp_truth(ref, out["t_s"])
         err = _core.nav_errors(

@@ -3,9 +3,13 @@
 use crate::errors::{bad_arg, to_py};
 use insloop_core::attitude::{c_nb_from_euler, Euler, V3};
 use insloop_core::earth::{Earth, EllipsoidKind};
+use insloop_core::imu::ImuConfig;
 use insloop_core::ins::{Algorithm, VerticalChannel, VerticalRef};
 use insloop_core::nav::{nav_error, NavState};
-use insloop_core::replay::{replay, ImuLog, ReplayOptions};
+use insloop_core::navigator::filter::EkfConfig;
+use insloop_core::replay::{replay_aided, ImuLog, ReplayAiding, ReplayOptions};
+use insloop_core::sensors::baro::BaroMeasurement;
+use insloop_core::sensors::gnss::GnssMeasurement;
 use insloop_core::trajectory::{Trajectory, TrajectorySpec};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
@@ -185,8 +189,15 @@ fn nav_state(v: &[f64; 9]) -> NavState {
 /// v_e, v_n, v_u, heading, pitch, roll] in rad, m, m/s. `vref_alt_m`/
 /// `vref_v_up_m_s` (one per row) feed the fixed vertical channel. Returns the
 /// states (initial first) decimated by `every`.
+///
+/// Aiding (the error-state EKF): `gnss` rows [t_s, lat rad, lon rad, alt m,
+/// v_e, v_n, v_u m/s, σ_e, σ_n, σ_u m, σ_ve, σ_vn, σ_vu m/s] (NaN velocity:
+/// position only is not supported; give the velocity columns); `baro` rows
+/// [t_s, height m, σ m] (used with `vertical = "baro"`); `imu_model_toml`:
+/// an `[imu]`-style table (preset and overrides) as TOML text, the filter's
+/// IMU assumptions; `lever_arm_b_m`: GNSS antenna, body FRD.
 #[pyfunction]
-#[pyo3(signature = (t_s, a, b, kind, init, t_init, algorithm = "increments", earth = "krasovsky", vertical = "inertial", vref_alt_m = None, vref_v_up_m_s = None, every = 1))]
+#[pyo3(signature = (t_s, a, b, kind, init, t_init, algorithm = "increments", earth = "krasovsky", vertical = "inertial", vref_alt_m = None, vref_v_up_m_s = None, every = 1, gnss = None, baro = None, imu_model_toml = None, lever_arm_b_m = [0.0, 0.0, 0.0]))]
 #[allow(clippy::too_many_arguments)]
 fn run_ins<'py>(
     py: Python<'py>,
@@ -202,6 +213,10 @@ fn run_ins<'py>(
     vref_alt_m: Option<PyReadonlyArray1<'py, f64>>,
     vref_v_up_m_s: Option<PyReadonlyArray1<'py, f64>>,
     every: usize,
+    gnss: Option<PyReadonlyArray2<'py, f64>>,
+    baro: Option<PyReadonlyArray2<'py, f64>>,
+    imu_model_toml: Option<&str>,
+    lever_arm_b_m: [f64; 3],
 ) -> PyResult<Bound<'py, PyDict>> {
     let e = parse_earth(earth)?;
     let opt = ReplayOptions {
@@ -243,6 +258,61 @@ fn run_ins<'py>(
         }
     };
     let init = nav_state(&init);
+    let rows =
+        |name: &str, a: &PyReadonlyArray2<'py, f64>, ncol: usize| -> PyResult<Vec<Vec<f64>>> {
+            let sh = a.shape();
+            if sh[1] != ncol {
+                return Err(bad_arg(format!(
+                    "{name}: expected (N, {ncol}) rows, got {sh:?}"
+                )));
+            }
+            Ok(a.as_array()
+                .rows()
+                .into_iter()
+                .map(|r| r.to_vec())
+                .collect())
+        };
+    let gnss_m: Vec<GnssMeasurement> = match &gnss {
+        None => Vec::new(),
+        Some(g) => rows("gnss", g, 13)?
+            .into_iter()
+            .map(|r| GnssMeasurement {
+                t_valid_s: r[0],
+                lat: r[1],
+                lon: r[2],
+                alt_m: r[3],
+                v_n: V3::new(r[4], r[5], r[6]),
+                pos_sd_m: [r[7], r[8], r[9]],
+                vel_sd_m_s: [r[10], r[11], r[12]],
+            })
+            .collect(),
+    };
+    let baro_m: Vec<BaroMeasurement> = match &baro {
+        None => Vec::new(),
+        Some(b) => rows("baro", b, 3)?
+            .into_iter()
+            .map(|r| BaroMeasurement {
+                t_valid_s: r[0],
+                pressure_pa: f64::NAN,
+                pressure_alt_m: r[1],
+                pressure_sd_pa: f64::NAN,
+                pressure_alt_sd_m: r[2],
+            })
+            .collect(),
+    };
+    let aided = gnss.is_some() || baro.is_some();
+    let imu_params = if aided {
+        let table: toml::Table = match imu_model_toml {
+            None => toml::Table::new(),
+            Some(text) => toml::from_str(text).map_err(|e| bad_arg(format!("imu model: {e}")))?,
+        };
+        let (_, cfg) =
+            insloop_core::scenario::resolve_preset(&table, "imu", "ideal", ImuConfig::preset)
+                .map_err(to_py)?;
+        Some(cfg.params("imu").map_err(to_py)?)
+    } else {
+        None
+    };
     let out = py
         .detach(|| {
             let log = if cols == 0 {
@@ -253,7 +323,14 @@ fn run_ins<'py>(
             } else {
                 ImuLog::Increments { dtheta: &a, dv: &b }
             };
-            replay(e, init, t_init, &t, log, vref.as_deref(), opt)
+            let aiding = imu_params.map(|imu| ReplayAiding {
+                gnss: &gnss_m,
+                baro: &baro_m,
+                ekf: EkfConfig::default(),
+                imu,
+                lever_b_m: V3::from(lever_arm_b_m),
+            });
+            replay_aided(e, init, t_init, &t, log, vref.as_deref(), opt, aiding)
         })
         .map_err(to_py)?;
     let d = PyDict::new(py);
@@ -265,6 +342,11 @@ fn run_ins<'py>(
     d.set_item("diverged_t_s", t_div)?;
     d.set_item("t_s", arr1(py, out.t_s))?;
     states_to_dict(py, &d, &out.states)?;
+    if !out.nav_sd.is_empty() {
+        let flat: Vec<f64> = out.nav_sd.iter().flatten().copied().collect();
+        let a = PyArray1::from_vec(py, flat).reshape([out.nav_sd.len(), 9])?;
+        d.set_item("nav_sd", a)?;
+    }
     Ok(d)
 }
 
