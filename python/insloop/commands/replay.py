@@ -44,6 +44,21 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--gnss-aided", action="store_true", help="aid the SINS with the log's GNSS and baro"
     )
+    p.add_argument(
+        "--gnss",
+        metavar="GNSS.csv",
+        help="aid with a GNSS table (t_s, lat_deg, lon_deg, alt_m, v_*_m_s[, pos_sd_m, vel_sd_m_s]) through the EKF",
+    )
+    p.add_argument(
+        "--baro",
+        metavar="BARO.csv",
+        help="barometer table (t_s, baro_alt_m or pressure_pa); used with --vertical baro",
+    )
+    p.add_argument(
+        "--imu-model",
+        metavar="PRESET|FILE.toml",
+        help="the filter's IMU assumptions: a preset name or a TOML file with an [imu] table (default: ideal)",
+    )
     p.add_argument("--no-report", action="store_true", help="logs: write the NetCDF only")
     from .import_ import add_log_options
 
@@ -60,7 +75,7 @@ def main(args: argparse.Namespace) -> int:
         return log_main(args)
     if args.gnss_aided:
         raise ConfigError(
-            "--gnss-aided: not yet available (aided replay needs the navigation filter)"
+            "--gnss-aided: applies to flight logs (.ulg, .bin); for an IMU file give --gnss GNSS.csv"
         )
     if args.init is None:
         raise ConfigError("--init: required when replaying an IMU file (a log has its own)")
@@ -89,6 +104,9 @@ def main(args: argparse.Namespace) -> int:
         vertical=args.vertical,
         output_rate_hz=args.output_rate_hz,
         gravity=args.gravity,
+        gnss=args.gnss,
+        baro=args.baro,
+        imu_model=args.imu_model,
     )
     if args.compensation:
         res.dataset.attrs.update(source=str(args.file), compensation=str(args.compensation))

@@ -16,6 +16,11 @@ def main(args: argparse.Namespace) -> int:
     from ..logs import read_log, replay_log
     from .import_ import log_kwargs
 
+    for opt in ("gnss", "baro", "imu_model"):
+        if getattr(args, opt, None) is not None:
+            raise ConfigError(
+                f"--{opt.replace('_', '-')}: applies to IMU files; a flight log's own GNSS is --gnss-aided"
+            )
     if args.gnss_aided:
         raise ConfigError(
             "--gnss-aided: not yet available (aided replay needs the navigation filter); "

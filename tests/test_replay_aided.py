@@ -1,0 +1,67 @@
+"""Aided replay: the EKF over an IMU log with a GNSS table (and its file checks)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import insloop
+from insloop.errors import InputError
+from insloop.tables import write_table
+
+
+def _gnss(turn_data, every=20):
+    tr = turn_data.truth()
+    idx = np.arange(every, tr["t_s"].size, every)
+    g = {
+        k: np.asarray(tr[k])[idx]
+        for k in ("t_s", "lat_deg", "lon_deg", "alt_m", "v_east_m_s", "v_north_m_s", "v_up_m_s")
+    }
+    g["pos_sd_m"] = np.full(idx.size, 0.5)
+    g["vel_sd_m_s"] = np.full(idx.size, 0.05)
+    return g
+
+
+def _biased_imu(turn_data):
+    # 2 mg on every accelerometer axis: the free SINS drifts ~9 m in 30 s
+    # (½·0.0196·30²), which the GNSS-aided filter must remove.
+    imu = {k: np.asarray(v).copy() for k, v in turn_data.imu("rates").items()}
+    for a in "xyz":
+        imu[f"accel_{a}_m_s2"] += 2e-3 * 9.80665
+    return imu
+
+
+def test_aided_replay_removes_the_drift_of_a_biased_accelerometer(tmp_path, turn_data):
+    imu = _biased_imu(turn_data)
+    free = insloop.replay(imu, turn_data.init, truth=turn_data.truth()).dataset
+    model = tmp_path / "model.toml"
+    model.write_text('[imu]\npreset = "ideal"\naccel.turn_on_bias_sigma_mg = [5.0, 5.0, 5.0]\n')
+    aided = insloop.replay(
+        imu, turn_data.init, truth=turn_data.truth(), gnss=_gnss(turn_data), imu_model=model
+    ).dataset
+    e_free = float(np.hypot(free.err_east_m, free.err_north_m)[-1])
+    e_aided = float(np.hypot(aided.err_east_m, aided.err_north_m)[-1])
+    assert e_free > 3.0, e_free
+    assert e_aided < 0.5, e_aided
+    assert aided.attrs["filter"] == "ekf" and "sd_east_m" in aided
+    # The filter's 1σ shrinks from its 5 m prior.
+    assert float(aided.sd_east_m[-1]) < 1.0
+
+
+@pytest.mark.parametrize(
+    ("edit", "needle"),
+    [
+        (lambda g: g.update(t_s=g["t_s"][::-1].copy()), "column 't_s'"),
+        (lambda g: g["lat_deg"].__setitem__(3, np.nan), "line 5, column 'lat_deg'"),
+        (lambda g: g.update(lat_deg=np.radians(g["lat_deg"])), "looks like radians"),
+        (lambda g: g.pop("alt_m"), "missing column(s) alt_m"),
+        (lambda g: g["t_s"].__setitem__(-1, 1e6), "outside the IMU log's span"),
+    ],
+)
+def test_bad_gnss_files_name_the_line_and_column(tmp_path, turn_data, edit, needle):
+    g = _gnss(turn_data)
+    edit(g)
+    p = write_table(tmp_path / "gnss.csv", g)
+    with pytest.raises(InputError) as e:
+        insloop.replay(turn_data.imu(), turn_data.init, gnss=p)
+    assert needle in str(e.value), str(e.value)
