@@ -119,6 +119,89 @@ def histories(results: dict[str, Result], names: list[tuple[str, str]], title: s
     return fig
 
 
+# (title, error var, filter 1-sigma var, unit label) of the aided runs.
+FILTER_ERRORS = [
+    ("East position error", "err_east_m", "sd_east_m", "m"),
+    ("North position error", "err_north_m", "sd_north_m", "m"),
+    ("Up position error", "err_up_m", "sd_up_m", "m"),
+    ("East velocity error", "err_v_east_m_s", "sd_v_east_m_s", "m/s"),
+    ("North velocity error", "err_v_north_m_s", "sd_v_north_m_s", "m/s"),
+    ("Heading error", "err_heading_deg", "sd_heading_deg", "deg"),
+]
+
+
+def _outages(res: Result) -> list[tuple[float, float]]:
+    """Windows (min) in which the GNSS had no fix (gnss_ok == 0 after the first fix)."""
+    ds = res.dataset
+    if "gnss_ok" not in ds:
+        return []
+    ok = ds.gnss_ok.values > 0.5
+    t = _t_min(res)
+    if not ok.any():
+        return []
+    first = int(np.argmax(ok))
+    out, start = [], None
+    for k in range(first, t.size):
+        if not ok[k] and start is None:
+            start = t[k]
+        elif ok[k] and start is not None:
+            out.append((start, t[k]))
+            start = None
+    if start is not None:
+        out.append((start, t[-1]))
+    return out
+
+
+def filter_error_figure(results: dict[str, Result], title: str, ev: str, sv: str, unit: str):
+    """The true error with the filter's ±3σ envelope, GNSS outages shaded."""
+    fig, ax = plt.subplots(figsize=(8, 3.4), constrained_layout=True)
+    for i, (label, res) in enumerate(results.items()):
+        ds = res.dataset
+        if ev not in ds or sv not in ds:
+            continue
+        c = _COLORS[i % len(_COLORS)]
+        t = _t_min(res)
+        ax.plot(t, ds[ev].values, lw=0.8, color=c, label=f"error, {label}")
+        ax.fill_between(
+            t, -3 * ds[sv].values, 3 * ds[sv].values, color=c, alpha=0.15, label=f"±3σ, {label}"
+        )
+        for j, (a, b) in enumerate(_outages(res)):
+            ax.axvspan(
+                a, b, color="grey", alpha=0.2, label="GNSS outage" if (i == 0 and j == 0) else None
+            )
+    ax.set_title(f"{title} [{unit}]")
+    ax.set_xlabel("time [min]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def innovations_figure(results: dict[str, Result]):
+    """Normalised innovations squared of the GNSS (6 dof) and baro (1 dof) updates."""
+    fig, ax = plt.subplots(figsize=(8, 3.4), constrained_layout=True)
+    for i, (label, res) in enumerate(results.items()):
+        ds = res.dataset
+        for v, dof in (("nis_gnss", 6), ("nis_baro", 1)):
+            if v in ds:
+                x = ds[v].values
+                ok = np.isfinite(x)
+                if ok.any():
+                    ax.plot(
+                        _t_min(res)[ok],
+                        x[ok],
+                        ".",
+                        ms=2,
+                        color=_COLORS[(2 * i + (dof == 1)) % len(_COLORS)],
+                        label=f"{v} ({dof} dof, mean {np.mean(x[ok]):.2f}), {label}",
+                    )
+    ax.set_yscale("log")
+    ax.set_title("Normalised innovation squared (expected mean = dof)")
+    ax.set_xlabel("time [min]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return fig
+
+
 def all_figures(results: dict[str, Result]) -> list[tuple[str, object]]:
     """(caption, figure) for every figure the data supports."""
     figs: list[tuple[str, object]] = []
@@ -141,4 +224,15 @@ def all_figures(results: dict[str, Result]) -> list[tuple[str, object]]:
     )
     if temp is not None:
         figs.append(("IMU temperature", temp))
+    if any("sd_east_m" in r.dataset for r in results.values()):
+        for title, ev, sv, unit in FILTER_ERRORS:
+            if any(ev in r.dataset and sv in r.dataset for r in results.values()):
+                figs.append(
+                    (
+                        f"{title} and the filter's ±3σ",
+                        filter_error_figure(results, title, ev, sv, unit),
+                    )
+                )
+        if any("nis_gnss" in r.dataset for r in results.values()):
+            figs.append(("Normalised innovations", innovations_figure(results)))
     return figs
