@@ -306,7 +306,10 @@ def test_real_bench_log_sensors_in_si_units():
     assert 80_000.0 < np.median(log.baro["pressure_pa"]) < 110_000.0
 
 
-def test_gnss_aided_is_not_available_yet(px4_log, capsys):
-    rc = cli.main(["replay", str(px4_log), "--gnss-aided", "-o", "x.nc"])
-    assert rc == 2
-    assert "not yet available" in capsys.readouterr().err
+def test_gnss_aided_replays_a_log_through_the_filter(px4_log, tmp_path, capsys):
+    out = tmp_path / "aided.nc"
+    rc = cli.main(["replay", str(px4_log), "--gnss-aided", "--no-report", "-o", str(out)])
+    assert rc == 0, capsys.readouterr().err
+    assert "GNSS-aided" in capsys.readouterr().out
+    ds = insloop.load_result(out).dataset
+    assert ds.attrs["filter"] == "ekf" and "sd_east_m" in ds

@@ -233,4 +233,4 @@ def test_replay_options_checked(tmp_path, capsys):
     rc, err = _run(capsys, "replay", "imu.csv", "-o", "x.nc")
     assert rc == 2 and "--init" in err
     rc, err = _run(capsys, "replay", "imu.csv", "--init", "i.toml", "--gnss-aided", "-o", "x.nc")
-    assert rc == 2 and "not yet available" in err
+    assert rc == 2 and "applies to flight logs" in err

@@ -16,16 +16,11 @@ def main(args: argparse.Namespace) -> int:
     from ..logs import read_log, replay_log
     from .import_ import log_kwargs
 
-    for opt in ("gnss", "baro", "imu_model"):
+    for opt in ("gnss", "baro"):
         if getattr(args, opt, None) is not None:
             raise ConfigError(
-                f"--{opt.replace('_', '-')}: applies to IMU files; a flight log's own GNSS is --gnss-aided"
+                f"--{opt}: applies to IMU files; a flight log's own GNSS is --gnss-aided"
             )
-    if args.gnss_aided:
-        raise ConfigError(
-            "--gnss-aided: not yet available (aided replay needs the navigation filter); "
-            "replay the log free, or import it and keep its gnss/baro files for later"
-        )
     log = read_log(args.file, init=args.init, **log_kwargs(args))
     print(log.summary())
     res = replay_log(
@@ -37,12 +32,14 @@ def main(args: argparse.Namespace) -> int:
         vertical=args.vertical,
         gravity=args.gravity,
         output_rate_hz=args.output_rate_hz,
+        gnss_aided=args.gnss_aided,
+        imu_model=getattr(args, "imu_model", None),
     )
     path = res.to_netcdf(args.out)
     ds = res.dataset
     span = float(ds.t_s[-1] - ds.t_s[0])
     print(
-        f"replayed {log.imu_topic} free over {span:.1f} s ({args.algorithm}, {args.earth}, "
+        f"replayed {log.imu_topic} {'GNSS-aided (EKF)' if args.gnss_aided else 'free'} over {span:.1f} s ({args.algorithm}, {args.earth}, "
         f"vertical {args.vertical}); errors are against the autopilot's estimate, not truth"
     )
     if "err_east_m" in ds:

@@ -371,9 +371,13 @@ def replay_log(
     *,
     init: Any = None,
     compensation: Any = None,
+    gnss_aided: bool = False,
+    imu_model: Any = None,
     **kwargs: Any,
 ):
-    """Free SINS over a log, compared with the autopilot's estimate.
+    """Free SINS over a log (or, with `gnss_aided`, the EKF aided by the log's
+    GNSS and — with ``vertical="baro"`` — its barometer; `imu_model` the
+    filter's IMU assumptions), compared with the autopilot's estimate.
 
     `log`: a :class:`FlightLog` or a path (read with :func:`read_log`; pass
     its options in `kwargs` together with those of :func:`insloop.replay`).
@@ -408,7 +412,27 @@ def replay_log(
         imu = compensate_columns(imu, log.imu_kind, compensation)
     imu.pop("dt_s", None)
     imu.pop("imu_temp_c", None)
-    res = replay(imu, ini, truth=log.reference, **rkw)
+    aid: dict[str, Any] = {}
+    if gnss_aided:
+        if log.gnss is None:
+            raise InputError(f"{log.source}: --gnss-aided: the log has no GNSS fixes (3-D fix)")
+        # The streams of a log start and end at their own times: keep the
+        # fixes inside the IMU's span (the replay refuses others).
+        t_imu = np.asarray(imu["t_s"])
+        t0 = ini.get("t_s", float(t_imu[0]))
+        t1 = float(t_imu[-1])
+
+        def inside(cols: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+            m = (cols["t_s"] > t0) & (cols["t_s"] <= t1)
+            return {k: np.asarray(v)[m] for k, v in cols.items()}
+
+        aid["gnss"] = inside(log.gnss)
+        if rkw.get("vertical") == "baro":
+            if log.baro is None:
+                raise InputError(f"{log.source}: --vertical baro: the log has no barometer")
+            aid["baro"] = inside(log.baro)
+        aid["imu_model"] = imu_model
+    res = replay(imu, ini, truth=log.reference, **rkw, **aid)
     ds = res.dataset
     ds.attrs.update(
         source=log.source,
