@@ -15,7 +15,8 @@
 //!   `errmodel::discretise` costs a 2n × 2n exponential per step).
 //! - Update: K = P Hᵀ S⁻¹, S = H P Hᵀ + R; Joseph form
 //!   P ← (I − KH) P (I − KH)ᵀ + K R Kᵀ (Bucy & Joseph 1968; Groves eq. 3.58),
-//!   symmetric and positive for any K.
+//!   evaluated expanded as P − K Uᵀ − U Kᵀ + K S Kᵀ with U = P Hᵀ (the same
+//!   matrix for any K, O(n² m) instead of O(n³)).
 //! - Gating: a measurement whose normalised innovation squared
 //!   NIS = zᵀ S⁻¹ z exceeds the χ²(m) quantile at `gate_probability` is
 //!   rejected (Groves §17.3.1, innovation filtering).
@@ -301,9 +302,11 @@ impl Ekf {
         // K = P Hᵀ S⁻¹ (S symmetric: Kᵀ = S⁻¹ H P).
         let k = chol.solve(&ph.transpose()).transpose();
         let dx = &k * z;
-        let n = self.p.nrows();
-        let ikh = DMatrix::identity(n, n) - &k * h;
-        let p = &ikh * &self.p * ikh.transpose() + &k * r * k.transpose();
+        // Joseph form expanded: with U = P Hᵀ,
+        // (I − KH) P (I − KH)ᵀ + K R Kᵀ = P − K Uᵀ − U Kᵀ + K S Kᵀ
+        // (S = H P Hᵀ + R): the same matrix, O(n² m) instead of O(n³).
+        let ks = &k * &s;
+        let p = &self.p - &k * ph.transpose() - &ph * k.transpose() + ks * k.transpose();
         self.p = 0.5 * (&p + p.transpose());
         (nis, Some(dx))
     }
