@@ -36,6 +36,10 @@ def run_ins(
     vref_alt_m: _F | None = None,
     vref_v_up_m_s: _F | None = None,
     every: int = 1,
+    gnss: _F | None = None,
+    baro: _F | None = None,
+    imu_model_toml: str | None = None,
+    lever_arm_b_m: list[float] = ...,
 ) -> dict[str, _F]:
     """States of a replay; "status" is "ok", "diverged at t = …" or
     "interrupted at t = …" (Ctrl-C), "diverged_t_s" the time of either."""

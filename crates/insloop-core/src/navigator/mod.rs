@@ -7,8 +7,17 @@
 //! 2. [`Navigator::aid`] with whatever measurements arrived this step;
 //! 3. [`Navigator::output`]: the navigation input the autopilot reads next.
 //!
+//! With an error-state filter ([`filter::Ekf`], `navigation.filter = "ekf"`)
+//! `propagate` also removes the filter's sensor-error estimates from the IMU
+//! output before the SINS and propagates the covariance, and `aid` updates
+//! the filter with GNSS and barometer measurements and feeds the correction
+//! back into the SINS state. Without it the navigator is the free SINS,
+//! unchanged to the bit.
+//!
 //! The INS algorithm is the SINS's business ([`crate::ins`]): the loop only
 //! asks which sample form it integrates ([`Navigator::sample_form`]).
+
+pub mod filter;
 
 use crate::attitude::V3;
 use crate::control::NavInput;
@@ -41,6 +50,91 @@ pub struct Navigator {
     /// The last compensated IMU output as rates (rad/s, m/s²).
     rates: (V3, V3),
     airspeed_m_s: f64,
+    aiding: Option<Box<Aiding>>,
+    baro_loop: Option<BaroLoop>,
+}
+
+/// The classical third-order barometric damping of the vertical channel
+/// (`ins.vertical = "baro"` without a filter): with e = ĥ − h_baro,
+/// ḣ = v_U − k1 e, v̇_U = a_U − k2 e − δa, δȧ = k3 e (Widnall & Sinha,
+/// IEEE TAES 16(5), 1980; Titterton & Weston 2nd ed. §4.4.3). The loop's
+/// characteristic polynomial s³ + k1 s² + (k2 − 2g/R) s + k3 (the free
+/// channel's positive feedback 2g/R = κ²) is set to (s + 1/τ)³:
+/// k1 = 3/τ, k2 = 3/τ² + 2g/R, k3 = 1/τ³. The error is held between
+/// barometer samples.
+#[derive(Clone, Copy, Debug)]
+pub struct BaroLoop {
+    k: [f64; 3],
+    /// Latest ĥ − h_baro, m (0 before the first sample).
+    e_m: f64,
+    /// Estimated vertical acceleration error, m/s².
+    accel_err_m_s2: f64,
+}
+
+impl BaroLoop {
+    /// A loop with time constant `tau_s` (all three poles at −1/τ).
+    pub fn new(tau_s: f64) -> Self {
+        // 2g/R at the surface (the loop is insensitive to its exact value).
+        let kappa2 = 2.0 * 9.80665 / 6.371e6;
+        Self {
+            k: [
+                3.0 / tau_s,
+                3.0 / (tau_s * tau_s) + kappa2,
+                1.0 / (tau_s * tau_s * tau_s),
+            ],
+            e_m: 0.0,
+            accel_err_m_s2: 0.0,
+        }
+    }
+
+    #[inline]
+    fn correct(&mut self, nav: &mut NavState, dt: f64) {
+        let e = self.e_m;
+        self.accel_err_m_s2 += self.k[2] * e * dt;
+        nav.alt_m -= self.k[0] * e * dt;
+        nav.v_n.z -= (self.k[1] * e + self.accel_err_m_s2) * dt;
+    }
+}
+
+/// The filter and what it needs to use the measurements.
+#[derive(Clone, Debug)]
+pub struct Aiding {
+    pub ekf: filter::Ekf,
+    /// GNSS antenna lever arm, body FRD, m.
+    pub gnss_lever_b_m: V3,
+    /// Use the barometer's pressure altitude (vertical channel `baro`).
+    pub use_baro: bool,
+    /// Use GNSS updates.
+    pub use_gnss: bool,
+    /// Past SINS states (time, state), newest last, kept for
+    /// `history_len` steps: delayed measurements are compared with the
+    /// state at their time of validity.
+    pub history: std::collections::VecDeque<(f64, NavState)>,
+    pub history_len: usize,
+}
+
+impl Aiding {
+    /// The stored state nearest to (not after) `t_valid` (the oldest if
+    /// none is that old) and its time.
+    fn state_at(&self, t_valid: f64) -> (f64, NavState) {
+        let mut best = self.history[0];
+        for &(t, s) in &self.history {
+            if t <= t_valid + 1e-9 {
+                best = (t, s);
+            }
+        }
+        best
+    }
+
+    /// Apply the last feedback to the stored states too (their errors are
+    /// the current one's to first order).
+    fn shift_history(&mut self, earth: &crate::earth::Earth) {
+        if let Some(dx) = self.ekf.last_dx.take() {
+            for (_, s) in self.history.iter_mut() {
+                filter::correct_nav(earth, s, &dx);
+            }
+        }
+    }
 }
 
 impl Navigator {
@@ -54,7 +148,33 @@ impl Navigator {
             prev_rates: rates0,
             rates: rates0,
             airspeed_m_s: airspeed0_m_s,
+            aiding: None,
+            baro_loop: None,
         }
+    }
+
+    /// The same navigator with the third-order barometric loop.
+    pub fn with_baro_loop(mut self, l: BaroLoop) -> Self {
+        self.baro_loop = Some(l);
+        self
+    }
+
+    /// The same navigator with an aiding filter.
+    pub fn with_aiding(mut self, aiding: Aiding) -> Self {
+        self.aiding = Some(Box::new(aiding));
+        self
+    }
+
+    /// The aiding filter, if any.
+    #[inline]
+    pub fn aiding(&self) -> Option<&Aiding> {
+        self.aiding.as_deref()
+    }
+
+    /// The aiding filter, if any (the recorder resets its NIS).
+    #[inline]
+    pub fn aiding_mut(&mut self) -> Option<&mut Aiding> {
+        self.aiding.as_deref_mut()
     }
 
     /// The IMU sample form the SINS integrates.
@@ -73,16 +193,30 @@ impl Navigator {
         match s.form {
             SampleForm::Increments => {
                 self.comp.apply_increments(temp_meas_c, dt, &mut a, &mut b);
+                if let Some(f) = &self.aiding {
+                    f.ekf.correct_imu(&mut a, &mut b, dt);
+                }
                 self.ins.step_increments(&a, &b, dt);
                 self.rates = (a / dt, b / dt);
             }
             SampleForm::Rates => {
                 self.comp.apply_rates(temp_meas_c, &mut a, &mut b);
+                if let Some(f) = &self.aiding {
+                    f.ekf.correct_imu(&mut a, &mut b, 1.0);
+                }
                 let (w0, f0) = self.prev_rates;
                 self.ins.step_rates(&w0, &f0, &a, &b, dt);
                 self.prev_rates = (a, b);
                 self.rates = (a, b);
             }
+        }
+        if let Some(l) = &mut self.baro_loop {
+            l.correct(self.ins.state_mut(), dt);
+        }
+        if let Some(f) = &mut self.aiding {
+            let (w, fb) = self.rates;
+            f.ekf
+                .accumulate(&self.ins.earth, self.ins.state(), &w, &fb, dt);
         }
     }
 
@@ -99,6 +233,35 @@ impl Navigator {
         }
         if let Some(v) = m.airspeed_m_s {
             self.airspeed_m_s = v;
+        }
+        if let (Some(l), Some(b)) = (&mut self.baro_loop, &m.baro) {
+            l.e_m = self.ins.state().alt_m - b.pressure_alt_m;
+        }
+        if let Some(f) = &mut self.aiding {
+            let earth = self.ins.earth;
+            if f.history.len() >= f.history_len.max(1) {
+                f.history.pop_front();
+            }
+            f.history.push_back((m.t_s, *self.ins.state()));
+            if let (true, Some(g)) = (f.use_gnss, &m.gnss) {
+                let lever = f.gnss_lever_b_m;
+                let (tv, sv) = f.state_at(g.t_valid_s);
+                f.ekf.update_gnss(
+                    &earth,
+                    self.ins.state_mut(),
+                    &sv,
+                    tv,
+                    &self.rates.0,
+                    &lever,
+                    g,
+                );
+                f.shift_history(&earth);
+            }
+            if let (true, Some(b)) = (f.use_baro, &m.baro) {
+                let (tv, sv) = f.state_at(b.t_valid_s);
+                f.ekf.update_baro(&earth, self.ins.state_mut(), &sv, tv, b);
+                f.shift_history(&earth);
+            }
         }
     }
 

@@ -65,7 +65,7 @@ pub fn altitude_per_pascal_m(pressure_pa: f64) -> f64 {
 pub const PRESETS: &[&str] = &["ideal", "ms5611", "bmp388"];
 
 /// Barometer configuration (scenario key `baro`).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct BaroConfig {
     /// Output rate, Hz.

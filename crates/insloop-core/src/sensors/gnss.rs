@@ -46,7 +46,7 @@ pub const PRESETS: &[&str] = &["ideal", "standard", "rtk"];
 
 /// GNSS receiver configuration (scenario key `gnss`). Axis triples are
 /// [E, N, U] unless named `_b` (body FRD).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct GnssConfig {
     /// Output rate, Hz.

@@ -31,7 +31,7 @@ const YEAR_S: f64 = 365.25 * 86_400.0;
 pub const PRESETS: &[&str] = &["ideal", "hmc5883l"];
 
 /// Magnetometer configuration (scenario key `magnetometer`).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct MagnetometerConfig {
     /// Output rate, Hz.

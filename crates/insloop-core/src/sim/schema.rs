@@ -96,6 +96,36 @@ pub(crate) fn thermal_section(g: &mut SchemaGenerator) -> Schema {
     with_preset(ThermalConfig::json_schema(g), &THERMAL_PRESETS, "none")
 }
 
+/// `[sensors]`: each aiding sensor a preset name plus overrides of its config.
+pub(crate) fn sensors_section(g: &mut SchemaGenerator) -> Schema {
+    use crate::sensors::{baro::BaroConfig, gnss::GnssConfig, magnetometer::MagnetometerConfig};
+    let gnss = with_preset(
+        GnssConfig::json_schema(g),
+        &["ideal", "standard", "rtk"],
+        "standard",
+    );
+    let baro = with_preset(
+        BaroConfig::json_schema(g),
+        &["ideal", "ms5611", "bmp388"],
+        "ms5611",
+    );
+    let mag = with_preset(
+        MagnetometerConfig::json_schema(g),
+        &["ideal", "hmc5883l"],
+        "hmc5883l",
+    );
+    json_schema!({
+        "description": "Aiding sensors in the loop, each a preset and overrides (sensors/).",
+        "type": "object",
+        "properties": {
+            "gnss": gnss.to_value(),
+            "baro": baro.to_value(),
+            "magnetometer": mag.to_value()
+        },
+        "additionalProperties": false
+    })
+}
+
 pub(crate) fn dispersion_section(g: &mut SchemaGenerator) -> Schema {
     let num = Axes::json_schema(g).to_value();
     json_schema!({
