@@ -25,7 +25,7 @@
 //! velocity: δv; attitude: φ): at the end ("final") and as the root of its
 //! mean over the samples ("rms"). Second moments of independent sources add.
 
-use crate::attitude::{c_nb_from_euler, euler_from_c_nb, skew, Euler, M3, V3};
+use crate::attitude::{skew, M3, V3};
 use crate::earth::Earth;
 use crate::errmodel::{
     nav_error_state, transition, Budget, ErrorModel, Sample, SensorNoise, ATT, BA, BG, POS, VEL,
@@ -33,7 +33,7 @@ use crate::errmodel::{
 use crate::error::{Error, Result};
 use crate::imu::TriadParams;
 use crate::ins::VerticalChannel;
-use crate::nav::NavState;
+use crate::sim::engine::perturbed_init;
 use crate::sim::Scenario;
 use crate::thermal::{Compensator, ThermalStage};
 use nalgebra::{DMatrix, DVector};
@@ -201,28 +201,6 @@ pub fn fly(sc: &Scenario, step_s: f64) -> Result<Flown> {
     }
     out.t_s.truncate(out.samples.len());
     Ok(out)
-}
-
-/// The SINS's initial state from the scenario's initial errors; the same
-/// construction as the closed loop's (`sim::engine`).
-fn perturbed_init(earth: &Earth, truth: &NavState, sc: &Scenario) -> NavState {
-    let p = sc.ins.init_position_error_m;
-    let v = sc.ins.init_velocity_error_m_s;
-    let a = sc.ins.init_attitude_error_deg;
-    let (rho1, rho2) = earth.radii(truth.lat);
-    let e0 = euler_from_c_nb(&truth.c_nb);
-    let e = Euler::new(
-        e0.heading + a[0].to_radians(),
-        e0.pitch + a[1].to_radians(),
-        e0.roll + a[2].to_radians(),
-    );
-    NavState {
-        lat: truth.lat + p[1] / (rho1 + truth.alt_m),
-        lon: truth.lon + p[0] / ((rho2 + truth.alt_m) * truth.lat.cos()),
-        alt_m: truth.alt_m + p[2],
-        v_n: truth.v_n + V3::from(v),
-        c_nb: c_nb_from_euler(&e),
-    }
 }
 
 /// One source's second moment E[x xᵀ] of the navigation error (9×9) per sample.

@@ -461,7 +461,7 @@ fn flight_status(s: &FlightStatus) -> RunStatus {
 }
 
 /// The SINS's initial state: the truth plus the scenario's initial errors.
-fn perturbed_init(earth: &Earth, truth: &NavState, sc: &Scenario) -> NavState {
+pub(crate) fn perturbed_init(earth: &Earth, truth: &NavState, sc: &Scenario) -> NavState {
     let p = sc.ins.init_position_error_m;
     let v = sc.ins.init_velocity_error_m_s;
     let a = sc.ins.init_attitude_error_deg;
