@@ -119,7 +119,7 @@ def test_a_filtered_run_appends_the_filter_channels():
     filt = [c["name"] for c in _core.channels() if c["group"] == "filter"]
     assert filt and list(ds.data_vars) == row + filt
     for v in filt:
-        assert ds[v].attrs["units"] == names.VARIABLES[v][0]
+        assert ds[v].attrs["units"] == cf_units(v, names.VARIABLES[v][0])
     # 3 s of 5-Hz fixes: the receiver has a fix and the 5-m prior shrank.
     assert float(ds.gnss_ok[-1]) == 1.0
     assert float(ds.sd_east_m[-1]) < 0.5 * float(ds.sd_east_m[0])
