@@ -1,5 +1,6 @@
 """Allan-variance tooling and the recovery of the configured noise terms from
-simulated static records (issue 3 "must show").
+simulated static records: each configured ARW, bias instability and RRW must
+show in the read-out.
 
 Reference: IEEE Std 952-1997 Annex C (Allan variance of ARW, bias
 instability, RRW: σ² = N²/τ + (2 ln2/π)B² + K²τ/3, Table C.1).

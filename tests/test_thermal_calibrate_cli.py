@@ -72,7 +72,7 @@ def test_bad_options_exit_2_naming_the_key(tmp_path, capsys):
 
 
 def test_calibrate_with_the_imu_model(tmp_path, capsys):
-    # --imu runs the chamber on the issue-3 sensor model; the thesis preset's
+    # --imu runs the chamber on the full IMU error model (imu/); the thesis preset's
     # systematic accel bias MO = 0.00049 m/s² (DESIGN.md §2) is the truth of c0.
     out_dir = tmp_path / "imu"
     rc = main(["calibrate", "--imu", "thesis", "--order", "2", "--no-plot", "-o", str(out_dir)])
