@@ -113,20 +113,25 @@ pub fn ser_to_py<'py, T: serde::Serialize>(py: Python<'py>, x: &T) -> PyResult<B
     toml_to_py(py, &v)
 }
 
-/// Rows of an (N, 3) float64 array as vectors; `name` names the argument.
-pub fn rows_v3(name: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<V3>> {
+/// Rows of an (N, K) float64 array; `name` names the argument.
+pub fn rows<const K: usize>(name: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<[f64; K]>> {
     let shape = a.shape();
-    if shape[1] != 3 {
+    if shape[1] != K {
         return Err(bad_arg(format!(
-            "{name}: expected shape (N, 3), got ({}, {})",
+            "{name}: expected shape (N, {K}), got ({}, {})",
             shape[0], shape[1]
         )));
     }
     Ok(a.as_array()
         .rows()
         .into_iter()
-        .map(|r| V3::new(r[0], r[1], r[2]))
+        .map(|r| std::array::from_fn(|i| r[i]))
         .collect())
+}
+
+/// Rows of an (N, 3) float64 array as vectors; `name` names the argument.
+pub fn rows_v3(name: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<V3>> {
+    Ok(rows::<3>(name, a)?.into_iter().map(V3::from).collect())
 }
 
 /// Vectors as an (N, 3) float64 array.

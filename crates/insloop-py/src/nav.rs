@@ -212,23 +212,9 @@ fn run_ins<'py>(
         }
     };
     let init = nav_state(&init);
-    let rows =
-        |name: &str, a: &PyReadonlyArray2<'py, f64>, ncol: usize| -> PyResult<Vec<Vec<f64>>> {
-            let sh = a.shape();
-            if sh[1] != ncol {
-                return Err(bad_arg(format!(
-                    "{name}: expected (N, {ncol}) rows, got {sh:?}"
-                )));
-            }
-            Ok(a.as_array()
-                .rows()
-                .into_iter()
-                .map(|r| r.to_vec())
-                .collect())
-        };
     let gnss_m: Vec<GnssMeasurement> = match &gnss {
         None => Vec::new(),
-        Some(g) => rows("gnss", g, 13)?
+        Some(g) => convert::rows::<13>("gnss", g)?
             .into_iter()
             .map(|r| GnssMeasurement {
                 t_valid_s: r[0],
@@ -243,7 +229,7 @@ fn run_ins<'py>(
     };
     let baro_m: Vec<BaroMeasurement> = match &baro {
         None => Vec::new(),
-        Some(b) => rows("baro", b, 3)?
+        Some(b) => convert::rows::<3>("baro", b)?
             .into_iter()
             .map(|r| BaroMeasurement {
                 t_valid_s: r[0],
@@ -260,9 +246,7 @@ fn run_ins<'py>(
             None => toml::Table::new(),
             Some(text) => toml::from_str(text).map_err(|e| bad_arg(format!("imu model: {e}")))?,
         };
-        let (_, cfg) =
-            insloop_core::scenario::resolve_preset(&table, "imu", "ideal", ImuConfig::preset)
-                .map_err(to_py)?;
+        let cfg = ImuConfig::from_toml(&table, "imu").map_err(to_py)?;
         Some(cfg.params("imu").map_err(to_py)?)
     } else {
         None
