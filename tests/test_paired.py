@@ -71,6 +71,28 @@ def test_results_do_not_depend_on_threads():
     assert one.metrics == two.metrics
 
 
+def test_ctrl_c_keeps_the_pairs_completed_before_it():
+    # Ctrl-C arrives as a KeyboardInterrupt in the calling thread; raising it
+    # from the progress callback after the 2 settings x 2 arms x 2 pairs = 8th
+    # flight stops the comparison there. The two completed pairs must come
+    # back with exactly the figures of a comparison asked for 2 pairs.
+    no = insloop.load_scenario("thesis-no-tc", {"duration_s": 20.0})
+    tc = insloop.load_scenario("thesis-tc", {"duration_s": 20.0})
+    seen = []
+
+    def progress(n):
+        seen.append(n)
+        if len(seen) == 8:
+            raise KeyboardInterrupt
+
+    cut = paired_comparison(no, tc, 5, threads=1, progress=progress)
+    full = paired_comparison(no, tc, 2, threads=1)
+    assert cut.interrupted and not full.interrupted
+    assert cut.completed == 2 and full.completed == 2
+    assert cut.metrics == full.metrics
+    assert cut.figures() == full.figures()
+
+
 def test_run_metrics_are_the_error_norms():
     ds = insloop.run(insloop.load_scenario("thesis-no-tc", {"duration_s": 20.0})).dataset
     m = run_metrics(insloop.Result(ds))

@@ -114,6 +114,15 @@ class PairedResult:
     # setting -> experiment -> run -> {stat_* name: value}
     stats: dict[str, dict[str, dict[int, dict[str, float]]]] = field(default_factory=dict)
     failures: list[Failure] = field(default_factory=list)
+    # True when Ctrl-C stopped the comparison: the figures are over the pairs
+    # completed before it (``completed``), not over ``runs``.
+    interrupted: bool = False
+
+    @property
+    def completed(self) -> int:
+        """Pairs completed in every setting."""
+        per = [len(self.pairs(s)) for s in self.metrics]
+        return min(per) if per else 0
 
     def pairs(self, setting: str) -> list[int]:
         """Run indices where both flights of the pair completed."""
@@ -209,6 +218,11 @@ def paired_comparison(
     base scenario's): common random numbers. A flight that ends early is
     listed in ``failures`` with its run, seed and reason and its pair is left
     out; the others finish. Results do not depend on `threads`.
+
+    Flights are queued pair by pair (run k of every setting and experiment
+    before run k + 1), so on Ctrl-C (a ``KeyboardInterrupt`` in the calling
+    thread, or raised by `progress`) the pairs finished so far are kept: the
+    result comes back with ``interrupted = True`` instead of being lost.
     """
     if runs < 1:
         raise ValueError("runs must be ≥ 1")
@@ -217,13 +231,13 @@ def paired_comparison(
     if base.name == treated.name:
         raise ValueError("the two experiments need different names")
     out = PairedResult(base=base.name, treated=treated.name, seed=s, runs=runs, level=level)
-    jobs = []
+    variants = {}
     for setting in settings:
         out.metrics[setting] = {n: {} for n in arms}
         out.stats[setting] = {n: {} for n in arms}
         for name, sc in arms.items():
-            v = setting_variant(sc, setting)
-            jobs += [(setting, name, v, k) for k in range(runs)]
+            variants[setting, name] = setting_variant(sc, setting)
+    jobs = [(st, n, v, k) for k in range(runs) for (st, n), v in variants.items()]
 
     def one(job):
         setting, name, sc, k = job
@@ -244,7 +258,8 @@ def paired_comparison(
                 if progress:
                     progress(1)
         except KeyboardInterrupt:
-            # Flights not started are dropped; the running ones end on their own.
+            # Flights not started are dropped; the running ones end on their
+            # own (pool.map yields in order, so what was counted is complete).
             pool.shutdown(wait=False, cancel_futures=True)
-            raise
+            out.interrupted = True
     return out

@@ -86,17 +86,22 @@ def main(args: argparse.Namespace) -> int:
     check_writable(out)
     stream = emit(args)
     show = _progress.enabled(getattr(args, "quiet", False))
-    try:
-        with _progress.bar(2 * len(SETTINGS) * runs, "paired flights", "run", show) as bar:
-            paired = paired_comparison(scs[0], scs[1], runs, threads=threads, progress=bar.update)
-    except KeyboardInterrupt:
-        print("insloop: interrupted (no pair summary written)", file=sys.stderr)
+    with _progress.bar(2 * len(SETTINGS) * runs, "paired flights", "run", show) as bar:
+        paired = paired_comparison(scs[0], scs[1], runs, threads=threads, progress=bar.update)
+    if paired.interrupted and paired.completed == 0:
+        print("insloop: interrupted before a pair completed (nothing to summarise)", file=sys.stderr)
         return EXIT_INTERRUPTED
     headers = ["setting", "metric", "median ratio", "90 % CI", "pairs"]
     rows = paired.table_rows()
+    if paired.interrupted:
+        print(
+            f"insloop: interrupted after {paired.completed} of {paired.runs} pairs; "
+            "the summary covers the completed pairs (no report)",
+            file=sys.stderr,
+        )
     say(
         stream,
-        f"Paired comparison, {paired.runs} pairs (seed {paired.seed}, common random numbers): "
+        f"Paired comparison, {paired.completed if paired.interrupted else paired.runs} pairs (seed {paired.seed}, common random numbers): "
         f"improvement ratio {paired.base} / {paired.treated} (> 1: compensation reduces the error)",
     )
     if stream is not None:
@@ -117,6 +122,8 @@ def main(args: argparse.Namespace) -> int:
         "treated": paired.treated,
         "seed": paired.seed,
         "pairs": paired.runs,
+        "pairs_completed": paired.completed,
+        "interrupted": paired.interrupted,
         "settings": SETTINGS,
         "figures": paired.figures(),
         "thesis_table": paired.thesis_rows("closed_loop"),
@@ -124,6 +131,8 @@ def main(args: argparse.Namespace) -> int:
     }
     path = write_text(out / "summary.json", json.dumps(_finite(summary), indent=1) + "\n")
     say(stream, f"summary: {path}")
+    if paired.interrupted:
+        return EXIT_INTERRUPTED
     notes = [f"{k.replace('_', ' ')}: {v}" for k, v in SETTINGS.items()]
     code = run_and_report(
         scs,
