@@ -89,7 +89,9 @@ def main(args: argparse.Namespace) -> int:
     with _progress.bar(2 * len(SETTINGS) * runs, "paired flights", "run", show) as bar:
         paired = paired_comparison(scs[0], scs[1], runs, threads=threads, progress=bar.update)
     if paired.interrupted and paired.completed == 0:
-        print("insloop: interrupted before a pair completed (nothing to summarise)", file=sys.stderr)
+        print(
+            "insloop: interrupted before a pair completed (nothing to summarise)", file=sys.stderr
+        )
         return EXIT_INTERRUPTED
     headers = ["setting", "metric", "median ratio", "90 % CI", "pairs"]
     rows = paired.table_rows()
