@@ -104,11 +104,15 @@ impl std::fmt::Display for Divergence {
 /// Bounds: 10⁴ km of height and 100 km/s are far beyond anything that flies.
 #[inline]
 pub fn runaway(s: &NavState) -> Option<&'static str> {
-    let finite = s.lat.is_finite()
-        && s.lon.is_finite()
-        && s.alt_m.is_finite()
-        && s.v_n.iter().all(|x| x.is_finite())
-        && s.c_nb.iter().all(|x| x.is_finite());
+    // A finite sum has finite terms (NaN and ±∞ propagate through +), so the
+    // element-wise test runs only when the sum is not (a NaN or an overflow).
+    let sum = s.lat + s.lon + s.alt_m + s.v_n.sum() + s.c_nb.sum();
+    let finite = sum.is_finite()
+        || (s.lat.is_finite()
+            && s.lon.is_finite()
+            && s.alt_m.is_finite()
+            && s.v_n.iter().all(|x| x.is_finite())
+            && s.c_nb.iter().all(|x| x.is_finite()));
     if !finite {
         Some("SINS: the navigation state is not finite")
     } else if s.alt_m.abs() > 1e7 || s.v_n.norm() > 1e5 || s.lat.abs() > std::f64::consts::FRAC_PI_2

@@ -175,9 +175,11 @@ pub fn replay_aided(
     };
     for k in 0..n {
         let (a, b) = log.rows(k);
-        if !(a.iter().all(|x| x.is_finite())
-            && b.iter().all(|x| x.is_finite())
-            && t_s[k].is_finite())
+        // A finite sum has finite terms; the element-wise test only when not.
+        if !(a.sum() + b.sum() + t_s[k]).is_finite()
+            && !(a.iter().all(|x| x.is_finite())
+                && b.iter().all(|x| x.is_finite())
+                && t_s[k].is_finite())
         {
             return Err(Error::input(format!("row {k}: value is not finite")));
         }
@@ -193,6 +195,9 @@ pub fn replay_aided(
     }
 
     let ins = Ins::new(earth, init, opt.algorithm, opt.vertical);
+    if aiding.is_none() && vref.is_none() {
+        return Ok(free(ins, t_init, t_s, log, opt.every));
+    }
     let (form, rates0) = match log {
         ImuLog::Rates { gyro, accel } => (SampleForm::Rates, (gyro[0], accel[0])),
         ImuLog::Increments { .. } => (SampleForm::Increments, (V3::zeros(), V3::zeros())),
@@ -305,6 +310,77 @@ pub fn replay_aided(
         }
     }
     Ok(out)
+}
+
+/// The free SINS over a checked log: what [`Navigator::propagate`] does with
+/// no compensation, aiding or reference (the same calls, so the same bits),
+/// without the navigator's per-step bookkeeping (the body rates it keeps for
+/// an autopilot, the measurement record). A countdown replaces the modulo of
+/// the decimation.
+fn free(mut ins: Ins, t_init: f64, t_s: &[f64], log: ImuLog<'_>, every: usize) -> ReplayOutput {
+    let n = t_s.len();
+    let cap = n / every + 2;
+    let mut out = ReplayOutput {
+        t_s: Vec::with_capacity(cap),
+        states: Vec::with_capacity(cap),
+        ..ReplayOutput::default()
+    };
+    out.t_s.push(t_init);
+    out.states.push(*ins.state());
+    match log {
+        ImuLog::Increments { dtheta, dv } => {
+            let mut t_prev = t_init;
+            run_free(&mut out, &mut ins, t_s, 0, every, |ins, k| {
+                ins.step_increments(&dtheta[k], &dv[k], t_s[k] - t_prev);
+                t_prev = t_s[k];
+            })
+        }
+        ImuLog::Rates { gyro, accel } => run_free(&mut out, &mut ins, t_s, 1, every, |ins, k| {
+            // Interval k: samples k − 1 and k (the validation made t_s[0] = t_init).
+            ins.step_rates(
+                &gyro[k - 1],
+                &accel[k - 1],
+                &gyro[k],
+                &accel[k],
+                t_s[k] - t_s[k - 1],
+            );
+        }),
+    }
+    out
+}
+
+/// The step loop of [`free`]: `step(ins, k)` advances over interval k.
+#[inline(always)]
+fn run_free(
+    out: &mut ReplayOutput,
+    ins: &mut Ins,
+    t_s: &[f64],
+    first: usize,
+    every: usize,
+    mut step: impl FnMut(&mut Ins, usize),
+) {
+    let n = t_s.len();
+    let mut keep_in = every;
+    for k in first..n {
+        step(ins, k);
+        if let Some(reason) = runaway(ins.state()) {
+            out.diverged = Some(Divergence {
+                t_s: t_s[k],
+                reason,
+            });
+            return;
+        }
+        keep_in -= 1;
+        if keep_in == 0 || k + 1 == n {
+            keep_in = every;
+            out.t_s.push(t_s[k]);
+            out.states.push(*ins.state());
+        }
+        if (k + 1 - first) % crate::interrupt::CHECK_EVERY == 0 && crate::interrupt::requested() {
+            out.interrupted = Some(t_s[k]);
+            return;
+        }
+    }
 }
 
 #[cfg(test)]
