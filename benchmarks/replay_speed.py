@@ -1,17 +1,22 @@
 """End-to-end replay speed: Python API → Rust SINS → xarray result.
 
-The target is ≥ 3 M steps/s single core for 100 Hz increments through
-`increments` and rates through `seed`, linear in duration. This times
-``insloop.replay`` on in-memory arrays (file parsing excluded; it is reported
-separately for CSV) for 10, 30 and 60 minutes of the built-in S-turn flight.
+Targets (single core, 100 Hz log, linear in duration): ≥ 5 M steps/s with a
+10 Hz output and ≥ 1 M steps/s with every step kept, for increments through
+`increments` and rates through `seed`. This times ``insloop.replay`` on
+in-memory arrays (file parsing excluded; it is reported separately for CSV)
+for 10, 30 and 60 minutes of the built-in S-turn flight, and the share of
+the core call (``_core.run_ins``: checks, stepping, result arrays) in it.
 
-    python benchmarks/replay_speed.py
+    python benchmarks/replay_speed.py [--quick]
+
+``--quick`` times the 60-minute log only.
 """
 
 from __future__ import annotations
 
 import os
 import platform
+import sys
 import tempfile
 import time
 
@@ -37,26 +42,54 @@ def best_of(f, repeat=3):
     return min(times)
 
 
+class CoreTimer:
+    """Times the calls of ``_core.run_ins`` made while it is installed."""
+
+    def __init__(self) -> None:
+        self.calls: list[float] = []
+        self._orig = insloop._core.run_ins
+
+    def __enter__(self) -> CoreTimer:
+        def timed(*args, **kwargs):
+            t = time.perf_counter()
+            try:
+                return self._orig(*args, **kwargs)
+            finally:
+                self.calls.append(time.perf_counter() - t)
+
+        insloop._core.run_ins = timed
+        return self
+
+    def __exit__(self, *exc) -> None:
+        insloop._core.run_ins = self._orig
+
+
 def main() -> None:
     print(
         f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
     )
     data = insloop.generate_trajectory(resolve("s-turns"), 100.0)
     init = data.init
+    durations = (60,) if "--quick" in sys.argv else (10, 30, 60)
     for kind, algorithm in (("increments", "increments"), ("rates", "seed")):
         base = data.imu(kind)
-        for minutes in (10, 30, 60):
+        for minutes in durations:
             n = minutes * 60 * 100
             cols = tile(base, n, 0.01, 0.0 if kind == "increments" else -0.01)
             if kind == "rates":
                 cols = {k: np.concatenate([[base[k][0]], v]) for k, v in cols.items()}
                 cols["t_s"] = 0.01 * np.arange(n + 1)
-            sec = best_of(
-                lambda c=cols, a=algorithm: insloop.replay(c, init, algorithm=a, output_rate_hz=10)
-            )
-            print(
-                f"{kind:>10} via {algorithm:<10} {minutes:>3} min: {sec * 1e3:8.1f} ms  {n / sec / 1e6:6.2f} M steps/s"
-            )
+            for label, rate in (("10 Hz out", 10.0), ("all steps", None)):
+                with CoreTimer() as core:
+                    sec = best_of(
+                        lambda c=cols, a=algorithm, r=rate: insloop.replay(
+                            c, init, algorithm=a, output_rate_hz=r
+                        )
+                    )
+                print(
+                    f"{kind:>10} via {algorithm:<10} {minutes:>3} min, {label}: {sec * 1e3:7.1f} ms "
+                    f"{n / sec / 1e6:6.2f} M steps/s (core call {min(core.calls) * 1e3:6.1f} ms)"
+                )
     # File parsing cost, for reference.
     with tempfile.TemporaryDirectory() as d:
         files = data.write(d, "increments", "csv")

@@ -1,5 +1,6 @@
 # Type stubs of the Rust extension module insloop._core (crates/insloop-py).
 # Arrays are float64 numpy arrays; (N, 3) rows are body FRD or ENU vectors.
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -25,8 +26,8 @@ def generate_trajectory(
 ) -> dict[str, _F]: ...
 def run_ins(
     t_s: _F,
-    a: _F,
-    b: _F,
+    a: _F | Sequence[_F],
+    b: _F | Sequence[_F],
     kind: str,
     init: list[float],
     t_init: float,
@@ -41,8 +42,12 @@ def run_ins(
     imu_model_toml: str | None = None,
     lever_arm_b_m: list[float] = ...,
 ) -> dict[str, _F]:
-    """States of a replay; "status" is "ok", "diverged at t = …" or
-    "interrupted at t = …" (Ctrl-C), "diverged_t_s" the time of either."""
+    """States of a replay; `a`, `b`: (N, 3) arrays or three 1-D columns each.
+    "nav" is (9, N): lat, lon (rad), alt (m), v_e, v_n, v_u (m/s), heading,
+    pitch, roll (rad), one contiguous row each; "lat_rad", "lon_rad", "alt_m",
+    "v_n_m_s" (N, 3) and "euler_rad" (N, 3) are views of it. "status" is
+    "ok", "diverged at t = …" or "interrupted at t = …" (Ctrl-C),
+    "diverged_t_s" the time of either."""
 
 def nav_errors(ins: _F, truth: _F, earth: str = "krasovsky") -> _F: ...
 def ideal_imu_batch(geo: _F, euler: _F, earth: str = "krasovsky") -> tuple[_F, _F, _F]: ...

@@ -11,6 +11,7 @@ mistakes get an :class:`~insloop.errors.InputError` naming the row/column.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -43,14 +44,27 @@ GAP_FACTOR = 1.5
 
 @dataclass
 class ImuLog:
-    """A checked IMU log."""
+    """A checked IMU log: its columns as read (no copies), the (N, 3) forms
+    stacked on first use."""
 
     t_s: np.ndarray
     kind: str  # "rates" or "increments"
-    a: np.ndarray  # (N, 3) gyro rad/s or dtheta rad
-    b: np.ndarray  # (N, 3) accel m/s^2 or dv m/s
+    columns: tuple[np.ndarray, ...]  # gyro (or dtheta) x, y, z, then accel (or dv) x, y, z
     source: str = "<memory>"
     ignored_columns: list[str] = field(default_factory=list)
+    dt_s: float = float("nan")  # the median interval
+    # |f_b| per row (|Δv| / dt_s for increments), from the unit checks.
+    f_norm: np.ndarray | None = field(default=None, repr=False)
+
+    @cached_property
+    def a(self) -> np.ndarray:
+        """(N, 3) gyro rad/s or dtheta rad."""
+        return np.column_stack(self.columns[:3])
+
+    @cached_property
+    def b(self) -> np.ndarray:
+        """(N, 3) accel m/s^2 or dv m/s."""
+        return np.column_stack(self.columns[3:])
 
 
 def _columns_of(imu: Any, what: str = "imu") -> tuple[dict[str, np.ndarray], str, str]:
@@ -71,7 +85,8 @@ def _columns_of(imu: Any, what: str = "imu") -> tuple[dict[str, np.ndarray], str
             a = np.asarray(v)
             if np.iscomplexobj(a):
                 raise TypeError("complex values")
-            cols[k] = a.astype(np.float64)
+            # float64 columns as they are: nothing downstream writes to them.
+            cols[k] = a if a.dtype == np.float64 else a.astype(np.float64)
         except (TypeError, ValueError) as exc:
             raise InputError(f"{src}: column '{k}' is not numeric ({exc})") from None
         if cols[k].ndim != 1:
@@ -116,9 +131,14 @@ def read_imu(imu: Any) -> ImuLog:
     if n < 2:
         raise InputError(f"{src}: {n} data row(s); at least 2 are needed")
     # One pass per column on the contiguous columns (row-strided views of a
-    # stacked array made these checks cost more than the replay itself).
+    # stacked array made these checks cost more than the replay itself). A
+    # finite sum has finite terms (NaN and ±inf propagate), so the row is
+    # looked for only when the sum is not (a bad value, or an overflow).
     for c in ["t_s", *wanted]:
         v = t if c == "t_s" else cols[c]
+        with np.errstate(over="ignore", invalid="ignore"):
+            if np.isfinite(np.add.reduce(v)):
+                continue
         bad = ~np.isfinite(v)
         if bad.any():
             i = int(np.argmax(bad))
@@ -126,7 +146,7 @@ def read_imu(imu: Any) -> ImuLog:
                 f"{src}: {where(fmt, i)}, column '{c}': value is {float(v[i])} (not finite)"
             )
     dt = np.diff(t)
-    if (dt <= 0).any():
+    if dt.min() <= 0:
         i = int(np.argmax(dt <= 0)) + 1
         what = "repeats" if dt[i - 1] == 0 else "is earlier than"
         raise InputError(
@@ -139,20 +159,23 @@ def read_imu(imu: Any) -> ImuLog:
         raise InputError(
             f"{src}: column 't_s': median interval {med:.6g} s is outside 10 µs … 1 s{hint}; seconds expected"
         )
-    gaps = dt > GAP_FACTOR * med
-    if gaps.any():
-        i = int(np.argmax(gaps)) + 1
+    if dt.max() > GAP_FACTOR * med:
+        i = int(np.argmax(dt > GAP_FACTOR * med)) + 1
         raise InputError(
             f"{src}: {where(fmt, i)}, column 't_s': gap of {dt[i - 1]:.6g} s after t_s = {float(t[i - 1])!r} "
             f"(median interval {med:.6g} s); split the log or fill the gap"
         )
-    a = np.column_stack([cols[c] for c in wanted[:3]])
-    b = np.column_stack([cols[c] for c in wanted[3:]])
 
-    # Each magnitude once, reused by the unit and range checks below.
+    # Each magnitude once, reused by the unit and range checks below
+    # ((x² + y²) + z² in place: two temporaries instead of five).
     def norm(names: list[str]) -> np.ndarray:
         x, y, z = (cols[c] for c in names)
-        return np.sqrt(x * x + y * y + z * z)
+        s = x * x
+        tmp = y * y
+        s += tmp
+        np.multiply(z, z, out=tmp)
+        s += tmp
+        return np.sqrt(s, out=s)
 
     norm_a, norm_b = norm(wanted[:3]), norm(wanted[3:])
     # Unit sanity: the specific-force magnitude of an aircraft or a bench IMU is
@@ -182,22 +205,32 @@ def read_imu(imu: Any) -> ImuLog:
     # Single impossible rows (a corrupted sample): beyond any IMU's range.
     # Per interval for increments: |Δθ| ≤ 1 rad keeps the rotation-vector
     # algorithm inside its domain; 100 rad/s and 2000 m/s² bound real sensors.
-    per = np.diff(np.concatenate([[t[0] - med], t])) if kind == "increments" else np.ones(n)
-    for vals, limit, cols_, unit in (
-        (norm_a / per, 100.0, wanted[:3], "rad/s"),
-        (norm_b / per, 2000.0, wanted[3:], "m/s^2"),
+    # Row by row only when the largest magnitude over the shortest interval
+    # could pass a limit (x/y grows with x and falls with y: none can otherwise).
+    t_first = t[0] - med
+    per_min = min(float(dt.min()), float(t[0] - t_first)) if kind == "increments" else 1.0
+    a_max, b_max = float(norm_a.max()), float(norm_b.max())
+    if (
+        a_max / per_min > 100.0
+        or b_max / per_min > 2000.0
+        or (kind == "increments" and a_max > 1.0)
     ):
-        bad = vals > limit
-        if kind == "increments" and unit == "rad/s":
-            bad |= norm_a > 1.0
-        if bad.any():
-            i = int(np.argmax(bad))
-            raise InputError(
-                f"{src}: {where(fmt, i)}, columns {cols_[0]}..{cols_[2]}: magnitude {vals[i]:.6g} {unit} "
-                f"is beyond any IMU's range (limit {limit:g} {unit}); a corrupted row?"
-            )
+        per = np.diff(np.concatenate([[t_first], t])) if kind == "increments" else np.ones(n)
+        for vals, limit, cols_, unit in (
+            (norm_a / per, 100.0, wanted[:3], "rad/s"),
+            (norm_b / per, 2000.0, wanted[3:], "m/s^2"),
+        ):
+            bad = vals > limit
+            if kind == "increments" and unit == "rad/s":
+                bad |= norm_a > 1.0
+            if bad.any():
+                i = int(np.argmax(bad))
+                raise InputError(
+                    f"{src}: {where(fmt, i)}, columns {cols_[0]}..{cols_[2]}: magnitude {vals[i]:.6g} {unit} "
+                    f"is beyond any IMU's range (limit {limit:g} {unit}); a corrupted row?"
+                )
     ignored = sorted(names - {"t_s", *wanted})
-    return ImuLog(t, kind, a, b, src, ignored)
+    return ImuLog(t, kind, tuple(cols[c] for c in wanted), src, ignored, med, f)
 
 
 # Earth rotation rate, rad/s (IERS Conventions 2010, §1.2).
@@ -244,12 +277,13 @@ def _check_static_earth_rate(log: ImuLog, lat_deg: float) -> None:
     gyro vector is 57.3 × the Earth rate (±20 %) and at the Earth rate's
     angle to the vertical (90° − latitude, within 5°) reads the Earth rate
     in deg/s. The angle tells it from a large random gyro bias."""
-    per = np.median(np.diff(log.t_s)) if log.kind == "increments" else 1.0
-    w, f = log.a / per, log.b / per
-    fn = np.linalg.norm(f, axis=1)
-    if float(log.t_s[-1] - log.t_s[0]) < 10.0 or float(np.std(fn)) >= 0.05:
+    if float(log.t_s[-1] - log.t_s[0]) < 10.0:
         return
-    wm, fm = w.mean(axis=0), f.mean(axis=0)
+    per = log.dt_s if log.kind == "increments" else 1.0
+    fn = log.f_norm if log.f_norm is not None else np.linalg.norm(log.b / per, axis=1)
+    if float(np.std(fn)) >= 0.05:
+        return
+    wm, fm = log.a.mean(axis=0) / per, log.b.mean(axis=0) / per
     ratio = float(np.linalg.norm(wm)) / (OMEGA_E / DEG)
     cos = float(wm @ fm) / (np.linalg.norm(wm) * np.linalg.norm(fm) + 1e-300)
     angle = np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
@@ -574,11 +608,19 @@ def _interp_truth(truth: dict[str, np.ndarray], t: np.ndarray) -> np.ndarray:
     return out
 
 
-def _wrap_angles(nav_deg: np.ndarray) -> np.ndarray:
-    """Contract ranges: heading [0, 360), longitude and roll (−180, 180]."""
-    nav_deg[:, 6] %= 360.0
+def _wrap_angles(nav_deg: np.ndarray, rows: bool = False) -> np.ndarray:
+    """Contract ranges: heading [0, 360), longitude and roll (−180, 180]; in
+    place on the columns of an (N, 9) array, or on the rows of a (9, N) one."""
+
+    def q(j: int) -> np.ndarray:
+        return nav_deg[j] if rows else nav_deg[:, j]
+
+    np.remainder(q(6), 360.0, out=q(6))
     for j in (1, 8):
-        nav_deg[:, j] = 180.0 - (180.0 - nav_deg[:, j]) % 360.0
+        x = q(j)
+        r = np.subtract(180.0, x)
+        np.remainder(r, 360.0, out=r)
+        np.subtract(180.0, r, out=x)
     return nav_deg
 
 
@@ -646,7 +688,7 @@ def replay(
     _check_static_earth_rate(log, ini["lat_deg"])
     ref = read_truth(truth) if truth is not None else None
     t = log.t_s
-    dt_med = float(np.median(np.diff(t)))
+    dt_med = log.dt_s
     if "t_s" in ini:
         t_init = ini["t_s"]
         first = float(t[0]) - t_init
@@ -698,8 +740,8 @@ def replay(
     aided = gnss_rows is not None or baro_rows is not None
     out = _core.run_ins(
         np.ascontiguousarray(t),
-        log.a,
-        log.b,
+        log.columns[:3],
+        log.columns[3:],
         log.kind,
         [float(x) for x in init_rad],
         float(t_init),
@@ -714,13 +756,12 @@ def replay(
         imu_model_toml=model_toml,
         lever_arm_b_m=[float(x) for x in lever_arm_b_m],
     )
-    ins_rad = np.column_stack(
-        [out["lat_rad"], out["lon_rad"], out["alt_m"], out["v_n_m_s"], out["euler_rad"]]
-    )
-    ins_nav = ins_rad.copy()
-    ins_nav[:, [0, 1, 6, 7, 8]] = np.degrees(ins_rad[:, [0, 1, 6, 7, 8]])
-    _wrap_angles(ins_nav)
-    variables = {f"ins_{k}": ins_nav[:, i] for i, k in enumerate(NAV_SUFFIXES)}
+    # (9, N): one contiguous row per variable, converted in place.
+    ins_nav = out["nav"].copy()
+    for i in (0, 1, 6, 7, 8):
+        np.degrees(ins_nav[i], out=ins_nav[i])
+    _wrap_angles(ins_nav, rows=True)
+    variables = {f"ins_{k}": ins_nav[i] for i, k in enumerate(NAV_SUFFIXES)}
     attrs: dict[str, Any] = {
         "kind": "replay",
         "source": log.source,
@@ -744,7 +785,7 @@ def replay(
     if ref is not None:
         true_nav = _interp_truth(ref, out["t_s"])
         err = _core.nav_errors(
-            np.ascontiguousarray(ins_rad), np.ascontiguousarray(_rad(true_nav)), earth
+            np.ascontiguousarray(out["nav"].T), np.ascontiguousarray(_rad(true_nav)), earth
         )
         _wrap_angles(true_nav)
         variables.update({f"true_{k}": true_nav[:, i] for i, k in enumerate(NAV_SUFFIXES)})

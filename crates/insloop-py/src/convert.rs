@@ -6,7 +6,7 @@
 use crate::errors::{bad_arg, to_py};
 use insloop_core::attitude::V3;
 use insloop_core::earth::Earth;
-use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 
@@ -132,6 +132,40 @@ pub fn rows<const K: usize>(name: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResu
 /// Rows of an (N, 3) float64 array as vectors; `name` names the argument.
 pub fn rows_v3(name: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<V3>> {
     Ok(rows::<3>(name, a)?.into_iter().map(V3::from).collect())
+}
+
+/// Vectors from an (N, 3) float64 array or from three float64 columns of
+/// one length (a tuple or list of 1-D arrays: a table's columns as they are,
+/// without stacking them first); `name` names the argument.
+pub fn v3_rows_or_columns(name: &str, a: &Bound<'_, PyAny>) -> PyResult<Vec<V3>> {
+    if let Ok(m) = a.extract::<PyReadonlyArray2<'_, f64>>() {
+        return rows_v3(name, &m);
+    }
+    let cols: Vec<PyReadonlyArray1<'_, f64>> = a.extract().map_err(|_| {
+        bad_arg(format!(
+            "{name}: expected an (N, 3) float64 array or three float64 columns"
+        ))
+    })?;
+    let [x, y, z] = cols.as_slice() else {
+        return Err(bad_arg(format!(
+            "{name}: expected three columns, got {}",
+            cols.len()
+        )));
+    };
+    let (x, y, z) = (x.as_array(), y.as_array(), z.as_array());
+    if x.len() != y.len() || x.len() != z.len() {
+        return Err(bad_arg(format!(
+            "{name}: the three columns differ in length ({}, {}, {})",
+            x.len(),
+            y.len(),
+            z.len()
+        )));
+    }
+    Ok(x.iter()
+        .zip(y.iter())
+        .zip(z.iter())
+        .map(|((&x, &y), &z)| V3::new(x, y, z))
+        .collect())
 }
 
 /// Vectors as an (N, 3) float64 array.

@@ -14,7 +14,7 @@ use insloop_core::sensors::gnss::GnssMeasurement;
 use insloop_core::trajectory::{Trajectory, TrajectorySpec};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PySlice};
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(earth_constants, m)?)?;
@@ -87,6 +87,34 @@ fn states_to_dict<'py>(
     Ok(())
 }
 
+/// States as one (9, N) block, a contiguous row per quantity: lat, lon (rad),
+/// alt (m), v_e, v_n, v_u (m/s), heading, pitch, roll (rad). Rows rather than
+/// (N, 9) so that each result variable is a contiguous array without a copy.
+fn nav_block<'py>(py: Python<'py>, states: &[NavState]) -> PyResult<Bound<'py, PyAny>> {
+    let n = states.len();
+    let mut flat = vec![0.0; 9 * n];
+    {
+        let mut rows = flat.chunks_exact_mut(n.max(1));
+        let mut row = || rows.next().unwrap_or_default();
+        let (lat, lon, alt) = (row(), row(), row());
+        let (ve, vn, vu) = (row(), row(), row());
+        let (hdg, pitch, roll) = (row(), row(), row());
+        for (i, s) in states.iter().enumerate() {
+            let e = s.euler();
+            lat[i] = s.lat;
+            lon[i] = s.lon;
+            alt[i] = s.alt_m;
+            ve[i] = s.v_n.x;
+            vn[i] = s.v_n.y;
+            vu[i] = s.v_n.z;
+            hdg[i] = e.heading;
+            pitch[i] = e.pitch;
+            roll[i] = e.roll;
+        }
+    }
+    Ok(PyArray1::from_vec(py, flat).reshape([9, n])?.into_any())
+}
+
 /// Generate truth and ideal IMU data from a trajectory spec (TOML text).
 /// Returns t_s, lat_rad, lon_rad, alt_m, v_n_m_s (N,3), euler_rad (N,3:
 /// heading, pitch, roll), omega_ib_b_rad_s, f_b_m_s2, dtheta_b_rad, dv_b_m_s
@@ -156,8 +184,8 @@ fn nav_state(v: &[f64; 9]) -> NavState {
 fn run_ins<'py>(
     py: Python<'py>,
     t_s: PyReadonlyArray1<'py, f64>,
-    a: PyReadonlyArray2<'py, f64>,
-    b: PyReadonlyArray2<'py, f64>,
+    a: &Bound<'py, PyAny>,
+    b: &Bound<'py, PyAny>,
     kind: &str,
     init: [f64; 9],
     t_init: f64,
@@ -178,7 +206,15 @@ fn run_ins<'py>(
         vertical: VerticalChannel::parse(vertical).map_err(to_py)?,
         every,
     };
-    let t: Vec<f64> = t_s.as_array().iter().copied().collect();
+    // The caller's times as they are when contiguous (the usual case).
+    let t_owned: Vec<f64>;
+    let t: &[f64] = match t_s.as_slice() {
+        Ok(t) => t,
+        Err(_) => {
+            t_owned = t_s.as_array().iter().copied().collect();
+            &t_owned
+        }
+    };
     let (names, cols) = match kind {
         "rates" => (["gyro", "accel"], 0),
         "increments" => (["dtheta", "dv"], 1),
@@ -188,8 +224,8 @@ fn run_ins<'py>(
             )))
         }
     };
-    let a = convert::rows_v3(names[0], &a)?;
-    let b = convert::rows_v3(names[1], &b)?;
+    let a = convert::v3_rows_or_columns(names[0], a)?;
+    let b = convert::v3_rows_or_columns(names[1], b)?;
     let vref = match (vref_alt_m, vref_v_up_m_s) {
         (Some(h), Some(v)) => {
             let h = h.as_array();
@@ -267,7 +303,7 @@ fn run_ins<'py>(
             imu,
             lever_b_m: V3::from(lever_arm_b_m),
         });
-        replay_aided(e, init, t_init, &t, log, vref.as_deref(), opt, aiding)
+        replay_aided(e, init, t_init, t, log, vref.as_deref(), opt, aiding)
     });
     let out = out.map_err(to_py)?;
     let d = PyDict::new(py);
@@ -279,7 +315,18 @@ fn run_ins<'py>(
     d.set_item("status", status)?;
     d.set_item("diverged_t_s", t_div)?;
     d.set_item("t_s", arr1(py, out.t_s))?;
-    states_to_dict(py, &d, &out.states)?;
+    let nav = nav_block(py, &out.states)?;
+    // The per-quantity keys are views of the one block.
+    let rows = |a: usize, b: usize| {
+        nav.as_any()
+            .get_item(PySlice::new(py, a as isize, b as isize, 1))
+    };
+    d.set_item("lat_rad", nav.as_any().get_item(0)?)?;
+    d.set_item("lon_rad", nav.as_any().get_item(1)?)?;
+    d.set_item("alt_m", nav.as_any().get_item(2)?)?;
+    d.set_item("v_n_m_s", rows(3, 6)?.getattr("T")?)?;
+    d.set_item("euler_rad", rows(6, 9)?.getattr("T")?)?;
+    d.set_item("nav", nav)?;
     if !out.nav_sd.is_empty() {
         let flat: Vec<f64> = out.nav_sd.iter().flatten().copied().collect();
         let a = PyArray1::from_vec(py, flat).reshape([out.nav_sd.len(), 9])?;
