@@ -135,8 +135,22 @@ pub fn dcm_from_rotvec(phi: &V3) -> M3 {
         let a = a2.sqrt();
         (a.sin() / a, (1.0 - a.cos()) / a2)
     };
-    let k = skew(phi);
-    M3::identity() + s * k + c * k * k
+    // I + s[φ×] + (c[φ×])[φ×] written out: the zero entries of [φ×] are
+    // skipped, the other products and sums are the matrix expression's, in
+    // its order (the same bits, `rotvec_written_out_is_the_matrix_expression`).
+    let (x, y, z) = (phi.x, phi.y, phi.z);
+    let (cx, cy, cz) = (c * x, c * y, c * z);
+    M3::new(
+        1.0 + (-(cz * z) + -(cy * y)),
+        -(s * z) + cy * x,
+        s * y + cz * x,
+        s * z + cx * y,
+        1.0 + (-(cz * z) + -(cx * x)),
+        -(s * x) + cz * y,
+        -(s * y) + cx * z,
+        s * x + cy * z,
+        1.0 + (-(cy * y) + -(cx * x)),
+    )
 }
 
 /// Body rate of b relative to n, in b, from Euler angles and their rates
@@ -167,6 +181,30 @@ pub fn angle_diff(a: f64, b: f64) -> f64 {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn rotvec_written_out_is_the_matrix_expression(
+            x in -0.3f64..0.3, y in -0.3f64..0.3, z in -0.3f64..0.3, scale in -12i32..0
+        ) {
+            // Rotation vectors from 1e-12 rad (a step's ζ) to 0.5 rad, both
+            // branches of the coefficients.
+            let phi = V3::new(x, y, z) * 10f64.powi(scale);
+            let a2 = phi.norm_squared();
+            let (s, c) = if a2 < 1e-4 {
+                (1.0 - a2 / 6.0 + a2 * a2 / 120.0, 0.5 - a2 / 24.0 + a2 * a2 / 720.0)
+            } else {
+                let a = a2.sqrt();
+                (a.sin() / a, (1.0 - a.cos()) / a2)
+            };
+            let k = skew(&phi);
+            let expr = M3::identity() + s * k + c * k * k;
+            let got = dcm_from_rotvec(&phi);
+            for (g, e) in got.iter().zip(expr.iter()) {
+                prop_assert_eq!(g.to_bits(), e.to_bits(), "{} vs {}", g, e);
+            }
+        }
+    }
 
     fn close(a: &M3, b: &M3, tol: f64) -> bool {
         (a - b).abs().max() < tol

@@ -176,11 +176,11 @@ pub fn replay_aided(
     for k in 0..n {
         let (a, b) = log.rows(k);
         // A finite sum has finite terms; the element-wise test only when not.
-        if !(a.sum() + b.sum() + t_s[k]).is_finite()
-            && !(a.iter().all(|x| x.is_finite())
-                && b.iter().all(|x| x.is_finite())
-                && t_s[k].is_finite())
-        {
+        let sum_finite = (a.sum() + b.sum() + t_s[k]).is_finite();
+        let all_finite = || {
+            a.iter().all(|x| x.is_finite()) && b.iter().all(|x| x.is_finite()) && t_s[k].is_finite()
+        };
+        if !sum_finite && !all_finite() {
             return Err(Error::input(format!("row {k}: value is not finite")));
         }
         if k >= first && t_s[k] <= t_prev {
@@ -376,7 +376,9 @@ fn run_free(
             out.t_s.push(t_s[k]);
             out.states.push(*ins.state());
         }
-        if (k + 1 - first) % crate::interrupt::CHECK_EVERY == 0 && crate::interrupt::requested() {
+        if (k + 1 - first).is_multiple_of(crate::interrupt::CHECK_EVERY)
+            && crate::interrupt::requested()
+        {
             out.interrupted = Some(t_s[k]);
             return;
         }

@@ -50,11 +50,26 @@ fn run(
     df: V3,
     seconds: usize,
 ) -> Vec<NavError> {
+    run_trig(alg, vertical, heading_deg, dw, df, seconds, false)
+}
+
+/// [`run`] with sin φ, cos φ from libm at every step (`exact_trig`) or
+/// carried between steps (the default, `ins::LatTrig`).
+fn run_trig(
+    alg: Algorithm,
+    vertical: VerticalChannel,
+    heading_deg: f64,
+    dw: V3,
+    df: V3,
+    seconds: usize,
+    exact_trig: bool,
+) -> Vec<NavError> {
     let earth = Earth::krasovsky();
     let (truth, w, f) = stationary(heading_deg);
     let (w, f) = (w + dw, f + df);
     let dt = 1.0 / RATE_HZ;
     let mut ins = Ins::new(earth, truth, alg, vertical);
+    ins.exact_trig = exact_trig;
     let mut out = vec![NavError::default()];
     for _ in 0..seconds {
         for _ in 0..RATE_HZ as usize {
@@ -180,5 +195,51 @@ fn val_vertical_channel_divergence() {
         let tau = 0.5 * (lo + hi);
         eprintln!("{alg:?} vertical: δh(3000 s) = {h:.1} m, τ = {tau:.1} s vs √(R/2g) = {tau_expect:.1} s");
         assert!((tau / tau_expect - 1.0).abs() < 0.05);
+    }
+}
+
+/// sin φ, cos φ carried between steps (`ins::LatTrig`) against libm at every
+/// step: the Schuler response to a north accelerometer bias and the ramp from
+/// an east gyro drift (the two tests above) move by less than 1 % of their
+/// error against the analytic formulas, at every second of the run.
+#[test]
+fn val_schuler_carried_trig_within_1pc_of_exact() {
+    let earth = Earth::krasovsky();
+    let (r, g, ws) = schuler(&earth);
+    let (b, eps) = (1e-3, 0.01f64.to_radians() / 3600.0);
+    for alg in [Algorithm::Seed, Algorithm::Increments] {
+        for (what, heading, dw, df, seconds) in [
+            ("accel bias", 0.0, V3::zeros(), V3::new(b, 0.0, 0.0), 1200),
+            (
+                "gyro drift",
+                90.0,
+                V3::new(eps, 0.0, 0.0),
+                V3::zeros(),
+                1200,
+            ),
+        ] {
+            let v = VerticalChannel::Fixed;
+            let exact = run_trig(alg, v, heading, dw, df, seconds, true);
+            let carried = run_trig(alg, v, heading, dw, df, seconds, false);
+            let model = |t: f64| {
+                if what == "accel bias" {
+                    b * r / g * (1.0 - (ws * t).cos())
+                } else {
+                    -r * eps * (t - (ws * t).sin() / ws)
+                }
+            };
+            // Error against the formula from t = 300 s (before, both are
+            // near zero and their difference is rounding).
+            let (mut worst_model, mut worst_diff) = (0.0f64, 0.0f64);
+            for t in 300..=seconds {
+                worst_model = worst_model.max((exact[t].north_m - model(t as f64)).abs());
+                worst_diff = worst_diff.max((exact[t].north_m - carried[t].north_m).abs());
+            }
+            eprintln!(
+                "{alg:?} {what}: largest |exact − formula| {worst_model:.3e} m, \
+                 |carried − exact| {worst_diff:.3e} m"
+            );
+            assert!(worst_diff <= 0.01 * worst_model, "{alg:?} {what}");
+        }
     }
 }

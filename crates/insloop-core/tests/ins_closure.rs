@@ -4,7 +4,7 @@
 //! algorithms; 30-min manoeuvring flight < 5 m with `increments`.
 
 mod common;
-use common::{generate, run};
+use common::{generate, run, run_trig};
 use insloop_core::ins::{Algorithm, VerticalChannel};
 
 const STATIONARY_1H: &str = r#"
@@ -93,4 +93,35 @@ fn val_closure_manoeuvring_30min() {
     let ratio = worst_seed_100 / worst_seed_200;
     eprintln!("S-turns seed: 100 Hz {worst_seed_100:.3e} m, 200 Hz {worst_seed_200:.3e} m, ratio {ratio:.2}");
     assert!(ratio >= 4.0 * 0.95, "order-2 ratio {ratio}");
+}
+
+/// sin φ, cos φ carried between steps (`ins::LatTrig`) against libm at every
+/// step: the closure errors of both algorithms change by less than 1 % of
+/// the error itself, at every sample (the carried values differ from libm's
+/// by rounding only, so the difference is far smaller still).
+#[test]
+fn val_closure_carried_trig_within_1pc_of_exact() {
+    for (name, spec) in [
+        ("cruise 1 h", CRUISE_1H.to_string()),
+        ("S-turns 30 min", s_turns()),
+        ("stationary 1 h", STATIONARY_1H.to_string()),
+    ] {
+        let data = generate(&spec, 100.0);
+        for (alg, inc) in [(Algorithm::Seed, false), (Algorithm::Increments, true)] {
+            let v = VerticalChannel::Inertial;
+            let (exact, worst_exact) = run_trig(&data, alg, v, inc, true);
+            let (carried, worst_carried) = run_trig(&data, alg, v, inc, false);
+            let diff = exact
+                .iter()
+                .zip(&carried)
+                .map(|(a, b)| (a.east_m - b.east_m).hypot(a.north_m - b.north_m))
+                .fold(0.0f64, f64::max);
+            eprintln!(
+                "{name} {alg:?}: max horizontal {worst_exact:.6e} m exact, {worst_carried:.6e} m carried, \
+                 largest difference {diff:.3e} m"
+            );
+            assert!(diff <= 0.01 * worst_exact, "{name} {alg:?}: {diff} m");
+            assert!((worst_carried - worst_exact).abs() <= 0.01 * worst_exact);
+        }
+    }
 }

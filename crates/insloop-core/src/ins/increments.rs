@@ -13,7 +13,7 @@
 //! extrapolated from the two previous epochs (x_mid = 1.5 x_{k−1} − 0.5 x_{k−2}),
 //! which is second-order accurate and costs one evaluation per step.
 
-use super::NavState;
+use super::{LatTrig, NavState};
 use crate::attitude::{dcm_from_rotvec, skew, M3, V3};
 use crate::earth::Earth;
 
@@ -24,6 +24,8 @@ pub struct IncrementMemory {
     lat_prev: f64,
     alt_prev: f64,
     v_prev: V3,
+    /// sin, cos of the last mid-interval latitude.
+    trig: LatTrig,
 }
 
 impl IncrementMemory {
@@ -34,26 +36,30 @@ impl IncrementMemory {
             lat_prev: init.lat,
             alt_prev: init.alt_m,
             v_prev: init.v_n,
+            trig: LatTrig::new(init.lat),
         }
     }
 }
 
+/// `m`: the memory of the previous interval, and whether sin φ, cos φ are
+/// computed afresh at each step instead of carried ([`LatTrig`]).
 #[inline]
 pub fn step(
     earth: &Earth,
     s: &mut NavState,
-    m: &mut IncrementMemory,
+    m: (&mut IncrementMemory, bool),
     dtheta: &V3,
     dv: &V3,
     dt: f64,
 ) {
+    let (m, exact_trig) = m;
     let (lat0, alt0, v0) = (s.lat, s.alt_m, s.v_n);
 
     // Mid-interval state by linear extrapolation from the last two epochs.
     let lat_m = 1.5 * lat0 - 0.5 * m.lat_prev;
     let alt_m = 1.5 * alt0 - 0.5 * m.alt_prev;
     let v_m = 1.5 * v0 - 0.5 * m.v_prev;
-    let (sl, cl) = lat_m.sin_cos();
+    let (sl, cl) = m.trig.at(lat_m, exact_trig);
     let r = earth.rates_sin_cos(sl, cl, alt_m, &v_m);
     let (rho1, rho2, w_ie, w_en) = (r.rho1, r.rho2, r.w_ie, r.w_en);
     let zeta = (w_ie + w_en) * dt;

@@ -101,6 +101,77 @@ pub struct VerticalRef {
     pub v_up_m_s: f64,
 }
 
+/// sin φ and cos φ carried from one evaluation to the next by the
+/// angle-addition formulas, sin(φ+δ) = sin φ cos δ + cos φ sin δ and
+/// cos(φ+δ) = cos φ cos δ − sin φ sin δ with sin δ ≈ δ, cos δ ≈ 1 − δ²/2.
+/// A step moves the latitude by |δ| ≈ 1e-7 rad (50 m/s over 10 ms); for
+/// |δ| ≤ [`LatTrig::MAX_STEP`] the dropped terms (δ³/6 ≤ 2e-19, δ⁴/24) are
+/// below half an ulp of sin and cos, so the carried values differ from
+/// `sin_cos` only by rounding (≤ 1 ulp per evaluation), which a fresh
+/// `sin_cos` every [`LatTrig::REANCHOR`] evaluations (and on any larger jump,
+/// such as a filter correction) keeps within a few ulp. That replaces two
+/// libm calls (≈ 150 instructions) by six flops at most steps. Fidelity:
+/// `val_closure_carried_trig_within_1pc_of_exact` (tests/ins_closure.rs) and
+/// `val_schuler_carried_trig_within_1pc_of_exact` (tests/ins_analytic.rs).
+#[derive(Clone, Copy, Debug)]
+pub struct LatTrig {
+    lat: f64,
+    sin: f64,
+    cos: f64,
+    left: u32,
+}
+
+impl LatTrig {
+    /// Largest latitude change carried, rad (6 m on the ground).
+    pub const MAX_STEP: f64 = 1e-6;
+    /// Evaluations between two fresh `sin_cos` calls (100 let the carried
+    /// rounding reach 1 % of the seed's 1.4e-7 m cruise closure error; 20
+    /// keep it at 0 there).
+    pub const REANCHOR: u32 = 20;
+
+    pub fn new(lat: f64) -> Self {
+        let (sin, cos) = lat.sin_cos();
+        Self {
+            lat,
+            sin,
+            cos,
+            left: Self::REANCHOR,
+        }
+    }
+
+    /// (sin φ, cos φ) at `lat`, carried from the last evaluation when it is
+    /// close (or computed afresh when `exact`), and remembered for the next.
+    #[inline]
+    pub fn at(&mut self, lat: f64, exact: bool) -> (f64, f64) {
+        let sc = self.peek(lat, exact);
+        *self = Self {
+            lat,
+            sin: sc.0,
+            cos: sc.1,
+            left: if sc.2 { Self::REANCHOR } else { self.left - 1 },
+        };
+        (sc.0, sc.1)
+    }
+
+    /// (sin φ, cos φ, fresh) at `lat` without remembering it.
+    #[inline]
+    pub fn peek(&self, lat: f64, exact: bool) -> (f64, f64, bool) {
+        let d = lat - self.lat;
+        // A NaN jump (a non-finite state) is not near: it takes libm.
+        let near = d.abs() <= Self::MAX_STEP;
+        if exact || self.left == 0 || !near {
+            let (s, c) = lat.sin_cos();
+            return (s, c, true);
+        }
+        let cd = 1.0 - 0.5 * d * d;
+        (
+            self.sin * cd + self.cos * d,
+            self.cos * cd - self.sin * d,
+            false,
+        )
+    }
+}
+
 /// Time derivative of the navigation state — the seed's equations:
 /// dC/dt = C[ω_ib^b×] − [Ω×]C, Ω = ω_ie^n + ω_en^n;
 /// dv/dt = C f_b − (2ω_ie^n + ω_en^n) × v + (0, 0, −g);
@@ -114,9 +185,16 @@ pub(crate) struct NavRates {
     pub alt_dot: f64,
 }
 
+/// `sin_cos`: sin φ and cos φ of `s.lat`.
 #[inline]
-pub(crate) fn nav_rates(earth: &Earth, s: &NavState, omega_ib_b: &V3, f_b: &V3) -> NavRates {
-    let (sl, cl) = s.lat.sin_cos();
+pub(crate) fn nav_rates(
+    earth: &Earth,
+    s: &NavState,
+    sin_cos: (f64, f64),
+    omega_ib_b: &V3,
+    f_b: &V3,
+) -> NavRates {
+    let (sl, cl) = sin_cos;
     let r = earth.rates_sin_cos(sl, cl, s.alt_m, &s.v_n);
     let w_in = r.w_en + r.w_ie;
     let c = &s.c_nb;
@@ -138,8 +216,13 @@ pub struct Ins {
     pub earth: Earth,
     pub algorithm: Algorithm,
     pub vertical: VerticalChannel,
+    /// sin φ, cos φ from libm at every evaluation instead of carried by
+    /// [`LatTrig`] (for the tests that compare the two).
+    pub exact_trig: bool,
     state: NavState,
     inc: increments::IncrementMemory,
+    /// sin φ, cos φ at the last evaluation of the seed's equations.
+    trig: LatTrig,
     vref: VerticalRef,
 }
 
@@ -154,8 +237,10 @@ impl Ins {
             earth,
             algorithm,
             vertical,
+            exact_trig: false,
             state: init,
             inc: increments::IncrementMemory::new(&init),
+            trig: LatTrig::new(init.lat),
             // Without a reference, `Fixed` holds the initial height (climb rate 0).
             vref: VerticalRef {
                 alt_m: init.alt_m,
@@ -193,11 +278,24 @@ impl Ins {
     #[inline]
     pub fn step_rates(&mut self, omega0: &V3, f0: &V3, omega1: &V3, f1: &V3, dt: f64) {
         match self.algorithm {
-            Algorithm::Seed => seed::step(&self.earth, &mut self.state, omega0, f0, omega1, f1, dt),
+            Algorithm::Seed => {
+                let trig = (&mut self.trig, self.exact_trig);
+                seed::step(
+                    &self.earth,
+                    &mut self.state,
+                    trig,
+                    omega0,
+                    f0,
+                    omega1,
+                    f1,
+                    dt,
+                )
+            }
             Algorithm::Increments => {
                 let dth = 0.5 * (omega0 + omega1) * dt;
                 let dv = 0.5 * (f0 + f1) * dt;
-                increments::step(&self.earth, &mut self.state, &mut self.inc, &dth, &dv, dt)
+                let mem = (&mut self.inc, self.exact_trig);
+                increments::step(&self.earth, &mut self.state, mem, &dth, &dv, dt)
             }
         }
         self.apply_vertical();
@@ -211,10 +309,12 @@ impl Ins {
             Algorithm::Seed => {
                 let w = dtheta / dt;
                 let f = dv / dt;
-                seed::step(&self.earth, &mut self.state, &w, &f, &w, &f, dt)
+                let trig = (&mut self.trig, self.exact_trig);
+                seed::step(&self.earth, &mut self.state, trig, &w, &f, &w, &f, dt)
             }
             Algorithm::Increments => {
-                increments::step(&self.earth, &mut self.state, &mut self.inc, dtheta, dv, dt)
+                let mem = (&mut self.inc, self.exact_trig);
+                increments::step(&self.earth, &mut self.state, mem, dtheta, dv, dt)
             }
         }
         self.apply_vertical();

@@ -6,13 +6,26 @@
 //! Euler-predicted end with the t₁ samples: local error O(Δt³), global order 2.
 //! The DCM is re-orthonormalised after each step by the caller.
 
-use super::{nav_rates, NavState};
+use super::{nav_rates, LatTrig, NavState};
 use crate::attitude::V3;
 use crate::earth::Earth;
 
+/// `trig`: sin φ, cos φ carried between evaluations, and whether to compute
+/// them afresh each time instead ([`LatTrig`]).
+#[allow(clippy::too_many_arguments)]
 #[inline]
-pub fn step(earth: &Earth, s: &mut NavState, w0: &V3, f0: &V3, w1: &V3, f1: &V3, dt: f64) {
-    let k1 = nav_rates(earth, s, w0, f0);
+pub fn step(
+    earth: &Earth,
+    s: &mut NavState,
+    trig: (&mut LatTrig, bool),
+    w0: &V3,
+    f0: &V3,
+    w1: &V3,
+    f1: &V3,
+    dt: f64,
+) {
+    let (trig, exact) = trig;
+    let k1 = nav_rates(earth, s, trig.at(s.lat, exact), w0, f0);
     let pred = NavState {
         lat: s.lat + dt * k1.lat_dot,
         lon: s.lon + dt * k1.lon_dot,
@@ -20,7 +33,9 @@ pub fn step(earth: &Earth, s: &mut NavState, w0: &V3, f0: &V3, w1: &V3, f1: &V3,
         v_n: s.v_n + dt * k1.v_dot,
         c_nb: s.c_nb + dt * k1.c_dot,
     };
-    let k2 = nav_rates(earth, &pred, w1, f1);
+    // The predicted point is a step away from the start: carried from it.
+    let (sp, cp, _) = trig.peek(pred.lat, exact);
+    let k2 = nav_rates(earth, &pred, (sp, cp), w1, f1);
     let h = 0.5 * dt;
     s.lat += h * (k1.lat_dot + k2.lat_dot);
     s.lon += h * (k1.lon_dot + k2.lon_dot);

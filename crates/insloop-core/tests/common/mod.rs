@@ -22,8 +22,21 @@ pub fn run(
     vertical: VerticalChannel,
     use_increments: bool,
 ) -> (Vec<NavError>, f64) {
+    run_trig(data, alg, vertical, use_increments, false)
+}
+
+/// [`run`] with sin φ, cos φ from libm at every step (`exact_trig`) or
+/// carried between steps (the default, `ins::LatTrig`).
+pub fn run_trig(
+    data: &IdealImuData,
+    alg: Algorithm,
+    vertical: VerticalChannel,
+    use_increments: bool,
+    exact_trig: bool,
+) -> (Vec<NavError>, f64) {
     let earth = Earth::krasovsky();
     let mut ins = Ins::new(earth, data.truth[0], alg, vertical);
+    ins.exact_trig = exact_trig;
     let mut errs = Vec::with_capacity(data.len());
     errs.push(NavError::default());
     let mut worst: f64 = 0.0;
