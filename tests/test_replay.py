@@ -161,6 +161,31 @@ def test_unit_hints(tmp_path, turn_data):
     for ax in "xyz":
         inc[f"dv_{ax}_m_s"] = rates[f"accel_{ax}_m_s2"][1:]
     _reject(tmp_path, turn_data, inc, "look like rates")
+    c = _log(turn_data)
+    for ax in "xyz":
+        c[f"accel_{ax}_m_s2"] = c[f"accel_{ax}_m_s2"] * 30  # median 294 m/s^2
+    _reject(tmp_path, turn_data, c, "median specific force", "implausible")
+    c = _log(turn_data)
+    c["gyro_x_rad_s"][::500] = 20.0  # 0.2 % of the rows spin at 20 rad/s
+    _reject(tmp_path, turn_data, c, "99.9th percentile rate 20")
+
+
+def test_count_shortcuts_agree_with_the_order_statistics():
+    # The input checks decide "median in [lo, hi]" and "99.9th percentile
+    # ≤ 10" from counts; the decision must be np.median's / np.percentile's
+    # wherever it claims certainty, including ties and thresholds on values.
+    from insloop.replay import _median_within
+
+    rng = np.random.default_rng(7)
+    for trial in range(400):
+        n = int(rng.integers(1, 40))
+        x = rng.integers(0, 6, n).astype(float) if trial % 2 else rng.normal(size=n)
+        lo, hi = np.sort(rng.choice(np.concatenate([x, rng.normal(size=2)]), 2))
+        if _median_within(x, lo, hi):
+            assert lo <= np.median(x) <= hi, (x, lo, hi)
+    # Both middle order statistics inside: the count test must say so.
+    x = np.array([1.0, 2.0, 3.0, 4.0])
+    assert _median_within(x, 2.0, 3.0) and not _median_within(x, 2.5, 3.0)
 
 
 def test_bad_files_of_other_formats(tmp_path, turn_data):

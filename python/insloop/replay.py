@@ -182,8 +182,10 @@ def read_imu(imu: Any) -> ImuLog:
     # gravity-dominated (≈ 9.8 m/s^2; median between 2 and 50 m/s^2).
     f = norm_b / (med if kind == "increments" else 1.0)
     w = norm_a / (med if kind == "increments" else 1.0)
-    fmed, wmed = float(np.median(f)), float(np.median(w))
     acc_cols = f"{wanted[3]}..{wanted[5]}"
+    # The medians only when a test could fail (counts are cheaper than sorts).
+    fmed = 9.8 if _median_within(f, 2.0, 200.0) else float(np.median(f))
+    wmed = 0.0 if _median_within(w, -np.inf, 6.0) else float(np.median(w))
     if 0.5 <= fmed <= 1.5:
         raise InputError(
             f"{src}: columns {acc_cols}: median specific force {fmed:.3g} looks like g units; m/s^2 expected"
@@ -238,6 +240,14 @@ OMEGA_E = 7.292115e-5
 DEG = np.pi / 180.0
 
 
+def _median_within(x: np.ndarray, lo: float, hi: float) -> bool:
+    """Whether np.median(x) is certainly in [lo, hi], from two counts: the
+    median is the mean of the order statistics m1 = ⌊(n−1)/2⌋ and m2 = ⌊n/2⌋
+    (equal for odd n), so both in [lo, hi] put it there. False: look."""
+    n = x.size
+    return np.count_nonzero(x < lo) <= (n - 1) // 2 and np.count_nonzero(x > hi) <= n - 1 - n // 2
+
+
 def _check_gyro_units(src: str, cols: str, w: np.ndarray, f: np.ndarray, dt: float) -> None:
     """Gyro rates in deg/s under rad/s names, which a median rate test misses
     when the log turns gently. Three physical tests (README, "Replay"):
@@ -256,7 +266,10 @@ def _check_gyro_units(src: str, cols: str, w: np.ndarray, f: np.ndarray, dt: flo
     turning = (f > 1.03 * g) & (w > 0.05)
     if turning.sum() * dt >= 1.0:
         a_c = np.sqrt(np.maximum(f[turning] ** 2 - g * g, 0.0))
-        v = float(np.median(a_c / w[turning]))
+        ratio = a_c / w[turning]
+        # Certainly ≥ 2 m/s (flight), or below 2 (deg/s) × 0.9: no finding.
+        fine = _median_within(ratio, 2.0, np.inf) or _median_within(ratio, -np.inf, 1.8 * DEG)
+        v = 2.0 if fine else float(np.median(ratio))
         if v < 2.0 and 2.0 <= v / DEG <= 500.0:
             raise InputError(
                 f"{src}: columns {cols}: in the turns the accelerometers show, centripetal acceleration / "
@@ -264,7 +277,13 @@ def _check_gyro_units(src: str, cols: str, w: np.ndarray, f: np.ndarray, dt: flo
                 "values in deg/s? rad/s expected"
             )
     # 3. Rates no aircraft turns at.
-    p999 = float(np.percentile(w, 99.9))
+    # np.percentile interpolates between the order statistics j and j + 1,
+    # j = ⌊0.999 (n − 1)⌋; with the statistic j + 2 ≤ 10 (a count tells) the
+    # percentile is ≤ 10 whatever the rounding of j.
+    n = w.size
+    j = int(np.floor(0.999 * (n - 1))) + 1
+    few = np.count_nonzero(w > 10.0) < n - j - 1
+    p999 = 0.0 if few else float(np.percentile(w, 99.9))
     if p999 > 10.0:
         raise InputError(
             f"{src}: columns {cols}: 99.9th percentile rate {p999:.3g} rad/s ({p999 / DEG:.3g} °/s) is "

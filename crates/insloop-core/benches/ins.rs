@@ -1,6 +1,8 @@
-//! SINS replay speed (target: ≥ 3 M steps/s single core, linear in duration).
-//! Input: ideal IMU data of the 30-min S-turn flight at 100 Hz, replayed for
-//! 10 and 60 minutes (tiled) to show the cost per step is constant.
+//! SINS replay speed (the core's share of the Python target of ≥ 5 M steps/s
+//! end to end, single core, linear in duration). Input: ideal IMU data of the
+//! 30-min S-turn flight at 100 Hz, replayed for 10 and 60 minutes (tiled) to
+//! show the cost per step is constant, with a 10 Hz output and (`*_all`) with
+//! every state kept.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use insloop_core::earth::Earth;
@@ -47,43 +49,47 @@ fn bench(c: &mut Criterion) {
         let dth: Vec<_> = idx.iter().map(|&i| data.dtheta_b[i]).collect();
         let dv: Vec<_> = idx.iter().map(|&i| data.dv_b[i]).collect();
         g.throughput(Throughput::Elements(n as u64));
-        let every = 10; // 10 Hz output, as a user would record a long log
-        g.bench_with_input(
-            BenchmarkId::new("increments", format!("{minutes}min")),
-            &n,
-            |b, _| {
-                b.iter(|| {
-                    let opt = ReplayOptions {
-                        algorithm: Algorithm::Increments,
-                        vertical: VerticalChannel::Inertial,
-                        every,
-                    };
-                    let log = ImuLog::Increments {
-                        dtheta: &dth,
-                        dv: &dv,
-                    };
-                    black_box(replay(earth, data.truth[0], 0.0, &t, log, None, opt).unwrap())
-                })
-            },
-        );
-        g.bench_with_input(
-            BenchmarkId::new("seed_rates", format!("{minutes}min")),
-            &n,
-            |b, _| {
-                b.iter(|| {
-                    let opt = ReplayOptions {
-                        algorithm: Algorithm::Seed,
-                        vertical: VerticalChannel::Inertial,
-                        every,
-                    };
-                    let log = ImuLog::Rates {
-                        gyro: &gyro,
-                        accel: &accel,
-                    };
-                    black_box(replay(earth, data.truth[0], 0.0, &t_rates, log, None, opt).unwrap())
-                })
-            },
-        );
+        // 10 Hz output, as a user would record a long log
+        for (every, tag) in [(10usize, ""), (1, "_all")] {
+            g.bench_with_input(
+                BenchmarkId::new(format!("increments{tag}"), format!("{minutes}min")),
+                &n,
+                |b, _| {
+                    b.iter(|| {
+                        let opt = ReplayOptions {
+                            algorithm: Algorithm::Increments,
+                            vertical: VerticalChannel::Inertial,
+                            every,
+                        };
+                        let log = ImuLog::Increments {
+                            dtheta: &dth,
+                            dv: &dv,
+                        };
+                        black_box(replay(earth, data.truth[0], 0.0, &t, log, None, opt).unwrap())
+                    })
+                },
+            );
+            g.bench_with_input(
+                BenchmarkId::new(format!("seed_rates{tag}"), format!("{minutes}min")),
+                &n,
+                |b, _| {
+                    b.iter(|| {
+                        let opt = ReplayOptions {
+                            algorithm: Algorithm::Seed,
+                            vertical: VerticalChannel::Inertial,
+                            every,
+                        };
+                        let log = ImuLog::Rates {
+                            gyro: &gyro,
+                            accel: &accel,
+                        };
+                        black_box(
+                            replay(earth, data.truth[0], 0.0, &t_rates, log, None, opt).unwrap(),
+                        )
+                    })
+                },
+            );
+        }
     }
     g.finish();
 }
