@@ -51,6 +51,8 @@ def run_ins(
 
 def nav_errors(ins: _F, truth: _F, earth: str = "krasovsky") -> _F: ...
 def ideal_imu_batch(geo: _F, euler: _F, earth: str = "krasovsky") -> tuple[_F, _F, _F]: ...
+def norm3(x: _F, y: _F, z: _F) -> _F:
+    """Row magnitudes sqrt((x*x + y*y) + z*z) of three float64 columns."""
 
 # --- flight: crates/insloop-py/src/flight.rs ---
 

@@ -166,16 +166,10 @@ def read_imu(imu: Any) -> ImuLog:
             f"(median interval {med:.6g} s); split the log or fill the gap"
         )
 
-    # Each magnitude once, reused by the unit and range checks below
-    # ((x² + y²) + z² in place: two temporaries instead of five).
+    # Each magnitude once (one pass in the core, numpy's x*x + y*y + z*z
+    # bits), reused by the unit and range checks below.
     def norm(names: list[str]) -> np.ndarray:
-        x, y, z = (cols[c] for c in names)
-        s = x * x
-        tmp = y * y
-        s += tmp
-        np.multiply(z, z, out=tmp)
-        s += tmp
-        return np.sqrt(s, out=s)
+        return _core.norm3(*(cols[c] for c in names))
 
     norm_a, norm_b = norm(wanted[:3]), norm(wanted[3:])
     # Unit sanity: the specific-force magnitude of an aircraft or a bench IMU is

@@ -173,14 +173,24 @@ pub fn replay_aided(
         }
         ImuLog::Increments { .. } => 0,
     };
-    for k in 0..n {
+    // Two branch-free passes usually settle it: a finite sum has finite terms
+    // (NaN and ±∞ propagate), and the times increase. Only when either fails
+    // does the row loop below look for the first bad row.
+    let sum: f64 = (0..n)
+        .map(|k| {
+            let (a, b) = log.rows(k);
+            a.sum() + b.sum() + t_s[k]
+        })
+        .sum();
+    let increasing = (first > 0 || t_s.first().is_none_or(|&t0| t0 > t_init))
+        && t_s.windows(2).all(|w| w[1] > w[0]);
+    let checked = sum.is_finite() && increasing;
+    for k in (0..n).take(if checked { 0 } else { n }) {
         let (a, b) = log.rows(k);
-        // A finite sum has finite terms; the element-wise test only when not.
-        let sum_finite = (a.sum() + b.sum() + t_s[k]).is_finite();
-        let all_finite = || {
-            a.iter().all(|x| x.is_finite()) && b.iter().all(|x| x.is_finite()) && t_s[k].is_finite()
-        };
-        if !sum_finite && !all_finite() {
+        if !(a.iter().all(|x| x.is_finite())
+            && b.iter().all(|x| x.is_finite())
+            && t_s[k].is_finite())
+        {
             return Err(Error::input(format!("row {k}: value is not finite")));
         }
         if k >= first && t_s[k] <= t_prev {

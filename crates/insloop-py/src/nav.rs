@@ -27,6 +27,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_ins, m)?)?;
     m.add_function(wrap_pyfunction!(nav_errors, m)?)?;
     m.add_function(wrap_pyfunction!(ideal_imu_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(norm3, m)?)?;
     Ok(())
 }
 
@@ -113,6 +114,34 @@ fn nav_block<'py>(py: Python<'py>, states: &[NavState]) -> PyResult<Bound<'py, P
         }
     }
     Ok(PyArray1::from_vec(py, flat).reshape([9, n])?.into_any())
+}
+
+/// Row magnitudes √((x² + y²) + z²) of three float64 columns of one length
+/// (numpy's `x*x + y*y + z*z` in that order: the same bits, in one pass
+/// without temporaries, for the replay's input checks).
+#[pyfunction]
+fn norm3<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArray1<'py, f64>,
+    y: PyReadonlyArray1<'py, f64>,
+    z: PyReadonlyArray1<'py, f64>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let (x, y, z) = (x.as_array(), y.as_array(), z.as_array());
+    if x.len() != y.len() || x.len() != z.len() {
+        return Err(bad_arg(format!(
+            "norm3: the three columns differ in length ({}, {}, {})",
+            x.len(),
+            y.len(),
+            z.len()
+        )));
+    }
+    let out: Vec<f64> = x
+        .iter()
+        .zip(y.iter())
+        .zip(z.iter())
+        .map(|((&x, &y), &z)| (x * x + y * y + z * z).sqrt())
+        .collect();
+    Ok(arr1(py, out))
 }
 
 /// Generate truth and ideal IMU data from a trajectory spec (TOML text).
