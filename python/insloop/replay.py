@@ -257,10 +257,16 @@ def _check_gyro_units(src: str, cols: str, w: np.ndarray, f: np.ndarray, dt: flo
     """
     g = 9.80665
     # 1. Turns.
-    turning = (f > 1.03 * g) & (w > 0.05)
-    if turning.sum() * dt >= 1.0:
-        a_c = np.sqrt(np.maximum(f[turning] ** 2 - g * g, 0.0))
-        ratio = a_c / w[turning]
+    turning = f > 1.03 * g
+    turning &= w > 0.05
+    if np.count_nonzero(turning) * dt >= 1.0:
+        # sqrt(max(f² − g², 0)) / ω over the turning rows, in place.
+        ft = f[turning]
+        a_c = np.multiply(ft, ft, out=ft)
+        a_c -= g * g
+        np.maximum(a_c, 0.0, out=a_c)
+        np.sqrt(a_c, out=a_c)
+        ratio = np.divide(a_c, w[turning], out=a_c)
         # Certainly ≥ 2 m/s (flight), or below 2 (deg/s) × 0.9: no finding.
         fine = _median_within(ratio, 2.0, np.inf) or _median_within(ratio, -np.inf, 1.8 * DEG)
         v = 2.0 if fine else float(np.median(ratio))
