@@ -115,8 +115,27 @@ pub fn dcm_from_quat(q: &UnitQuaternion<f64>) -> M3 {
 /// quadratically, one step per update keeps ‖CᵀC − I‖ at rounding level.
 #[inline]
 pub fn orthonormalise(c: &M3) -> M3 {
-    let e = c.transpose() * c - M3::identity();
-    c - 0.5 * c * e
+    // c − (½c)·e, e = cᵀc − I, written out: e is symmetric (six dot
+    // products, not nine); every sum in the matrix expression's order, so
+    // the same bits (`orthonormalise_written_out_is_the_matrix_expression`).
+    let col = |j: usize| V3::new(c[(0, j)], c[(1, j)], c[(2, j)]);
+    let (c0, c1, c2) = (col(0), col(1), col(2));
+    let dot = |a: &V3, b: &V3| a.x * b.x + a.y * b.y + a.z * b.z;
+    let (e00, e11, e22) = (
+        dot(&c0, &c0) - 1.0,
+        dot(&c1, &c1) - 1.0,
+        dot(&c2, &c2) - 1.0,
+    );
+    let (e01, e02, e12) = (dot(&c0, &c1), dot(&c0, &c2), dot(&c1, &c2));
+    let e = M3::new(e00, e01, e02, e01, e11, e12, e02, e12, e22);
+    let mut out = *c;
+    for i in 0..3 {
+        let h = [0.5 * c[(i, 0)], 0.5 * c[(i, 1)], 0.5 * c[(i, 2)]];
+        for j in 0..3 {
+            out[(i, j)] = c[(i, j)] - (h[0] * e[(0, j)] + h[1] * e[(1, j)] + h[2] * e[(2, j)]);
+        }
+    }
+    out
 }
 
 /// Rotation-vector exponential: DCM of a rotation by |φ| about φ (Rodrigues,
@@ -183,6 +202,21 @@ mod tests {
     use proptest::prelude::*;
 
     proptest! {
+        #[test]
+        fn orthonormalise_written_out_is_the_matrix_expression(
+            h in -3.2f64..3.2, p in -1.5f64..1.5, r in -3.2f64..3.2,
+            d in proptest::array::uniform9(-1e-6f64..1e-6)
+        ) {
+            // A rotation with the drift of many steps added.
+            let c = c_nb_from_euler(&Euler::new(h, p, r)) + M3::from_row_slice(&d);
+            let e = c.transpose() * c - M3::identity();
+            let expr = c - 0.5 * c * e;
+            let got = orthonormalise(&c);
+            for (g, x) in got.iter().zip(expr.iter()) {
+                prop_assert_eq!(g.to_bits(), x.to_bits(), "{} vs {}", g, x);
+            }
+        }
+
         #[test]
         fn rotvec_written_out_is_the_matrix_expression(
             x in -0.3f64..0.3, y in -0.3f64..0.3, z in -0.3f64..0.3, scale in -12i32..0
