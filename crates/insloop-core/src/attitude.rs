@@ -115,8 +115,27 @@ pub fn dcm_from_quat(q: &UnitQuaternion<f64>) -> M3 {
 /// quadratically, one step per update keeps ‖CᵀC − I‖ at rounding level.
 #[inline]
 pub fn orthonormalise(c: &M3) -> M3 {
-    let e = c.transpose() * c - M3::identity();
-    c - 0.5 * c * e
+    // c − (½c)·e, e = cᵀc − I, written out: e is symmetric (six dot
+    // products, not nine); every sum in the matrix expression's order, so
+    // the same bits (`orthonormalise_written_out_is_the_matrix_expression`).
+    let col = |j: usize| V3::new(c[(0, j)], c[(1, j)], c[(2, j)]);
+    let (c0, c1, c2) = (col(0), col(1), col(2));
+    let dot = |a: &V3, b: &V3| a.x * b.x + a.y * b.y + a.z * b.z;
+    let (e00, e11, e22) = (
+        dot(&c0, &c0) - 1.0,
+        dot(&c1, &c1) - 1.0,
+        dot(&c2, &c2) - 1.0,
+    );
+    let (e01, e02, e12) = (dot(&c0, &c1), dot(&c0, &c2), dot(&c1, &c2));
+    let e = M3::new(e00, e01, e02, e01, e11, e12, e02, e12, e22);
+    let mut out = *c;
+    for i in 0..3 {
+        let h = [0.5 * c[(i, 0)], 0.5 * c[(i, 1)], 0.5 * c[(i, 2)]];
+        for j in 0..3 {
+            out[(i, j)] = c[(i, j)] - (h[0] * e[(0, j)] + h[1] * e[(1, j)] + h[2] * e[(2, j)]);
+        }
+    }
+    out
 }
 
 /// Rotation-vector exponential: DCM of a rotation by |φ| about φ (Rodrigues,
@@ -135,8 +154,22 @@ pub fn dcm_from_rotvec(phi: &V3) -> M3 {
         let a = a2.sqrt();
         (a.sin() / a, (1.0 - a.cos()) / a2)
     };
-    let k = skew(phi);
-    M3::identity() + s * k + c * k * k
+    // I + s[φ×] + (c[φ×])[φ×] written out: the zero entries of [φ×] are
+    // skipped, the other products and sums are the matrix expression's, in
+    // its order (the same bits, `rotvec_written_out_is_the_matrix_expression`).
+    let (x, y, z) = (phi.x, phi.y, phi.z);
+    let (cx, cy, cz) = (c * x, c * y, c * z);
+    M3::new(
+        1.0 + (-(cz * z) + -(cy * y)),
+        -(s * z) + cy * x,
+        s * y + cz * x,
+        s * z + cx * y,
+        1.0 + (-(cz * z) + -(cx * x)),
+        -(s * x) + cz * y,
+        -(s * y) + cx * z,
+        s * x + cy * z,
+        1.0 + (-(cy * y) + -(cx * x)),
+    )
 }
 
 /// Body rate of b relative to n, in b, from Euler angles and their rates
@@ -167,6 +200,45 @@ pub fn angle_diff(a: f64, b: f64) -> f64 {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn orthonormalise_written_out_is_the_matrix_expression(
+            h in -3.2f64..3.2, p in -1.5f64..1.5, r in -3.2f64..3.2,
+            d in proptest::array::uniform9(-1e-6f64..1e-6)
+        ) {
+            // A rotation with the drift of many steps added.
+            let c = c_nb_from_euler(&Euler::new(h, p, r)) + M3::from_row_slice(&d);
+            let e = c.transpose() * c - M3::identity();
+            let expr = c - 0.5 * c * e;
+            let got = orthonormalise(&c);
+            for (g, x) in got.iter().zip(expr.iter()) {
+                prop_assert_eq!(g.to_bits(), x.to_bits(), "{} vs {}", g, x);
+            }
+        }
+
+        #[test]
+        fn rotvec_written_out_is_the_matrix_expression(
+            x in -0.3f64..0.3, y in -0.3f64..0.3, z in -0.3f64..0.3, scale in -12i32..0
+        ) {
+            // Rotation vectors from 1e-12 rad (a step's ζ) to 0.5 rad, both
+            // branches of the coefficients.
+            let phi = V3::new(x, y, z) * 10f64.powi(scale);
+            let a2 = phi.norm_squared();
+            let (s, c) = if a2 < 1e-4 {
+                (1.0 - a2 / 6.0 + a2 * a2 / 120.0, 0.5 - a2 / 24.0 + a2 * a2 / 720.0)
+            } else {
+                let a = a2.sqrt();
+                (a.sin() / a, (1.0 - a.cos()) / a2)
+            };
+            let k = skew(&phi);
+            let expr = M3::identity() + s * k + c * k * k;
+            let got = dcm_from_rotvec(&phi);
+            for (g, e) in got.iter().zip(expr.iter()) {
+                prop_assert_eq!(g.to_bits(), e.to_bits(), "{} vs {}", g, e);
+            }
+        }
+    }
 
     fn close(a: &M3, b: &M3, tol: f64) -> bool {
         (a - b).abs().max() < tol
