@@ -2,7 +2,10 @@
 //! `cargo build --release -p insloop-core --example profile_run` then
 //! `valgrind --tool=callgrind target/release/examples/profile_run SCENARIO.toml DURATION_S [RUNS [mc]]`.
 //! With `mc` the runs go through the Monte Carlo batch (statistics and
-//! percentile histograms, one thread).
+//! percentile histograms, one thread). With `dump PATH` the record of run 0
+//! is written to PATH (a line of channel names, then rows of f64 bit
+//! patterns in hex): two dumps compare bit for bit with `cmp`, or channel by
+//! channel for the largest difference.
 
 use insloop_core::montecarlo::{run_batch, BatchConfig};
 use insloop_core::sim::{run, Scenario};
@@ -50,6 +53,35 @@ fn main() {
             "mc {runs} runs, {dt:.3} s, {:.3} M steps/s",
             steps / dt / 1e6
         );
+        return;
+    }
+    if args.get(4).is_some_and(|a| a == "dump") {
+        let path = args.get(5).unwrap_or_else(|| {
+            eprintln!("dump needs a PATH");
+            std::process::exit(2)
+        });
+        let out = run(&sc, 0).unwrap_or_else(|e| {
+            eprintln!("{e}");
+            std::process::exit(1)
+        });
+        let mut text = String::from("t_s");
+        for n in &out.names {
+            text.push(' ');
+            text.push_str(n);
+        }
+        text.push('\n');
+        for (i, t) in out.t_s.iter().enumerate() {
+            text.push_str(&format!("{:016x}", t.to_bits()));
+            for c in &out.data {
+                text.push_str(&format!(" {:016x}", c[i].to_bits()));
+            }
+            text.push('\n');
+        }
+        std::fs::write(path, text).unwrap_or_else(|e| {
+            eprintln!("{path}: {e}");
+            std::process::exit(2)
+        });
+        println!("{}: {} rows, status {:?}", path, out.t_s.len(), out.status);
         return;
     }
     let mut steps = 0usize;

@@ -40,6 +40,13 @@ impl AirData {
     /// From the air-relative velocity in body axes (B&M eq. 2.8).
     #[inline]
     pub fn from_body(v_air_b: &V3) -> Self {
+        Self::from_body_uw(v_air_b).0
+    }
+
+    /// [`AirData::from_body`] and √(u² + w²), the airspeed in the plane of
+    /// symmetry (= V cos β).
+    #[inline]
+    pub fn from_body_uw(v_air_b: &V3) -> (Self, f64) {
         let va = v_air_b.norm();
         let alpha = v_air_b.z.atan2(v_air_b.x);
         let uw = v_air_b.x.hypot(v_air_b.z);
@@ -53,13 +60,16 @@ impl AirData {
         } else {
             0.0
         };
-        Self {
-            va,
-            alpha,
-            beta,
-            sin_alpha,
-            cos_alpha,
-        }
+        (
+            Self {
+                va,
+                alpha,
+                beta,
+                sin_alpha,
+                cos_alpha,
+            },
+            uw,
+        )
     }
 }
 
@@ -73,7 +83,12 @@ pub fn stall_sigma(alpha: f64, m: f64, alpha0: f64) -> f64 {
 /// E = e^{Mα} — one exponential per call.
 #[inline]
 fn stall_sigma_k(alpha: f64, m: f64, k0: f64) -> f64 {
-    let e = (m * alpha).exp();
+    stall_sigma_e((m * alpha).exp(), k0)
+}
+
+/// σ from e = e^{Mα} and k0 = e^{Mα0}.
+#[inline]
+fn stall_sigma_e(e: f64, k0: f64) -> f64 {
     let e1 = k0 / e;
     let e2 = k0 * e;
     if !e1.is_finite() || !e2.is_finite() || e == 0.0 {
@@ -99,8 +114,15 @@ pub fn lift_coefficient(af: &Airframe, alpha: f64) -> f64 {
 /// Same, with sin α, cos α and e^{Mα0} supplied by the caller.
 #[inline]
 fn lift_coefficient_sc(af: &Airframe, alpha: f64, sa: f64, ca: f64, k0: f64) -> f64 {
+    let e = (af.longitudinal.stall_blend_m * alpha).exp();
+    lift_coefficient_e(af, alpha, sa, ca, e, k0)
+}
+
+/// C_L with e = e^{Mα} given (see [`Aerodynamics::forces_moments_e`]).
+#[inline]
+fn lift_coefficient_e(af: &Airframe, alpha: f64, sa: f64, ca: f64, e: f64, k0: f64) -> f64 {
     let lo = &af.longitudinal;
-    let s = stall_sigma_k(alpha, lo.stall_blend_m, k0);
+    let s = stall_sigma_e(e, k0);
     (1.0 - s) * (lo.c_l_0 + lo.c_l_alpha * alpha) + s * 2.0 * alpha.signum() * sa * sa * ca
 }
 
@@ -132,7 +154,28 @@ impl Aerodynamics {
     /// Aerodynamic force (N) and moment (N·m) in body axes.
     #[inline]
     pub fn forces_moments(&self, rho: f64, air: &AirData, rates_b: &V3, u: &Controls) -> (V3, V3) {
-        forces_moments_k(&self.airframe, self.k0, rho, air, rates_b, u)
+        let e = (self.airframe.longitudinal.stall_blend_m * air.alpha).exp();
+        forces_moments_k(&self.airframe, self.k0, e, rho, air, rates_b, u)
+    }
+
+    /// [`Aerodynamics::forces_moments`] with the stall blend's e^{Mα}
+    /// (M = `stall_blend_m`) given, for a caller that has it already.
+    #[inline]
+    pub fn forces_moments_e(
+        &self,
+        rho: f64,
+        air: &AirData,
+        e_m_alpha: f64,
+        rates_b: &V3,
+        u: &Controls,
+    ) -> (V3, V3) {
+        forces_moments_k(&self.airframe, self.k0, e_m_alpha, rho, air, rates_b, u)
+    }
+
+    /// The stall blend's steepness M, 1/rad.
+    #[inline]
+    pub fn blend_m(&self) -> f64 {
+        self.airframe.longitudinal.stall_blend_m
     }
 }
 
@@ -147,13 +190,15 @@ pub fn forces_moments(
 ) -> (V3, V3) {
     let lo = &af.longitudinal;
     let k0 = (lo.stall_blend_m * lo.stall_alpha0_rad).exp();
-    forces_moments_k(af, k0, rho, air, rates_b, u)
+    let e = (lo.stall_blend_m * air.alpha).exp();
+    forces_moments_k(af, k0, e, rho, air, rates_b, u)
 }
 
 #[inline]
 fn forces_moments_k(
     af: &Airframe,
     k0: f64,
+    e_m_alpha: f64,
     rho: f64,
     air: &AirData,
     rates_b: &V3,
@@ -173,7 +218,7 @@ fn forces_moments_k(
     let beta = air.beta;
     let (sa, ca) = (air.sin_alpha, air.cos_alpha);
     let lift = qbar_s
-        * (lift_coefficient_sc(af, alpha, sa, ca, k0)
+        * (lift_coefficient_e(af, alpha, sa, ca, e_m_alpha, k0)
             + lo.c_l_q * qn
             + lo.c_l_delta_e * u.elevator);
     let drag = qbar_s * (drag_coefficient(af, alpha) + lo.c_d_q * qn + lo.c_d_delta_e * u.elevator);

@@ -8,6 +8,7 @@
 pub mod actuators;
 pub mod aerodynamics;
 pub mod airframe;
+mod near;
 pub mod propulsion;
 pub mod rigid_body;
 pub mod trim;

@@ -20,6 +20,7 @@
 
 use super::aerodynamics::{Aerodynamics, AirData, Controls};
 use super::airframe::Airframe;
+use super::near;
 use super::propulsion::{PropOutput, Propeller};
 use crate::attitude::{orthonormalise, M3, V3};
 use crate::earth::Earth;
@@ -129,12 +130,66 @@ pub struct Aux {
     pub moment_b: V3,
 }
 
+/// The transcendental values of the first RK4 stage of a step, from which
+/// the later stages of the same step form theirs (`near.rs`): the arguments
+/// differ by a fraction of one step's motion.
+#[derive(Clone, Copy, Debug)]
+struct Anchor {
+    lat: f64,
+    sin_lat: f64,
+    cos_lat: f64,
+    /// Air-relative velocity, body axes, m/s.
+    v_air_b: V3,
+    /// √(u² + w²), m/s.
+    uw: f64,
+    air: AirData,
+    /// M α and e^{Mα} of the stall blend.
+    m_alpha: f64,
+    e_m_alpha: f64,
+}
+
+impl Anchor {
+    /// Air data at `v` (body axes) near the anchor's: α and β by the
+    /// angle-addition series, √(u² + w²) without hypot (no overflow is
+    /// possible at aircraft speeds).
+    #[inline(always)]
+    fn air_data(&self, v: &V3) -> (AirData, f64) {
+        let va = v.norm();
+        let uw = (v.x * v.x + v.z * v.z).sqrt();
+        let a0 = &self.v_air_b;
+        let alpha = near::atan2_near(v.z, v.x, a0.z, a0.x, self.air.alpha);
+        let (sin_alpha, cos_alpha) = if uw > 0.0 {
+            (v.z / uw, v.x / uw)
+        } else {
+            (0.0, 1.0)
+        };
+        let beta = if va > 1e-9 && self.air.va > 1e-9 {
+            near::asin_ratio_near(v.y, uw, va, a0.y, self.uw, self.air.va, self.air.beta)
+        } else if va > 1e-9 {
+            (v.y / va).clamp(-1.0, 1.0).asin()
+        } else {
+            0.0
+        };
+        let air = AirData {
+            va,
+            alpha,
+            beta,
+            sin_alpha,
+            cos_alpha,
+        };
+        (air, uw)
+    }
+}
+
 /// Mass properties and models derived once from an airframe.
 #[derive(Clone, Debug)]
 pub struct RigidBody {
     pub airframe: Airframe,
     pub earth: Earth,
     pub lever_arm_b: V3,
+    /// Every RK4 stage with libm's transcendentals (the reference path of the
+    /// fidelity tests); off: stages 2–4 from stage 1's (`near.rs`).
+    pub libm_every_stage: bool,
     mass: f64,
     j: M3,
     j_inv: M3,
@@ -166,6 +221,7 @@ impl RigidBody {
             airframe,
             earth,
             lever_arm_b,
+            libm_every_stage: false,
             j,
             j_inv,
         }
@@ -203,9 +259,26 @@ impl RigidBody {
     /// State derivative and auxiliary outputs.
     #[inline]
     pub fn derivative(&self, s: &RigidBodyState, u: &StepInput) -> (RigidBodyState, V3, V3, Aux) {
+        let (ds, w, f, aux, _) = self.eval(s, u, None);
+        (ds, w, f, aux)
+    }
+
+    /// The derivative with libm's transcendentals (`near` = None; the anchor
+    /// of this evaluation is returned) or with those formed from an anchor
+    /// (the later RK4 stages of a step).
+    #[inline(always)]
+    fn eval(
+        &self,
+        s: &RigidBodyState,
+        u: &StepInput,
+        near: Option<&Anchor>,
+    ) -> (RigidBodyState, V3, V3, Aux, Anchor) {
         let c_nb = dcm_from_q(&s.q_nb);
         let c_bn = c_nb.transpose();
-        let (sl, cl) = s.lat.sin_cos();
+        let (sl, cl) = match near {
+            Some(a) => near::sin_cos_near(s.lat, a.lat, a.sin_lat, a.cos_lat),
+            None => s.lat.sin_cos(),
+        };
         let (rho1, rho2) = self.earth.radii_sin(sl);
         let rm = rho1 + s.alt_m;
         let rn = rho2 + s.alt_m;
@@ -214,11 +287,20 @@ impl RigidBody {
         let w_en = V3::new(-s.v_n.y / rm, s.v_n.x / rn, s.v_n.x * sl / (rn * cl));
         let omega_nb_b = s.omega_ib_b - c_bn * (w_ie + w_en);
 
-        let air = AirData::from_body(&(c_bn * (s.v_n - u.wind_n)));
+        let v_air_b = c_bn * (s.v_n - u.wind_n);
+        let (air, uw) = match near {
+            Some(a) => a.air_data(&v_air_b),
+            None => AirData::from_body_uw(&v_air_b),
+        };
+        let m_alpha = self.aero.blend_m() * air.alpha;
+        let e_m_alpha = match near {
+            Some(a) => near::exp_near(m_alpha, a.m_alpha, a.e_m_alpha),
+            None => m_alpha.exp(),
+        };
         let rates_air = omega_nb_b - u.gust_rate_b;
         let (f_aero, m_aero) =
             self.aero
-                .forces_moments(u.density_kg_m3, &air, &rates_air, &u.controls);
+                .forces_moments_e(u.density_kg_m3, &air, e_m_alpha, &rates_air, &u.controls);
         let prop = self.prop.eval(u.density_kg_m3, air.va, u.controls.throttle);
         let f_cm_b = (f_aero + V3::new(prop.thrust_n, 0.0, 0.0)) / self.mass;
         let moment_b = m_aero - V3::new(prop.torque_n_m, 0.0, 0.0);
@@ -257,17 +339,27 @@ impl RigidBody {
             prop,
             moment_b,
         };
-        (ds, w, f_imu_b, aux)
+        let anchor = Anchor {
+            lat: s.lat,
+            sin_lat: sl,
+            cos_lat: cl,
+            v_air_b,
+            uw,
+            air,
+            m_alpha,
+            e_m_alpha,
+        };
+        (ds, w, f_imu_b, aux, anchor)
     }
 
     #[inline]
-    fn f(&self, x: &X, u: &StepInput) -> X {
+    fn f(&self, x: &X, u: &StepInput, near: Option<&Anchor>) -> (X, Anchor) {
         let s = Self::unpack(x);
-        let (ds, w, f, _) = self.derivative(&s, u);
+        let (ds, w, f, _, anchor) = self.eval(&s, u, near);
         let mut dx = Self::pack(&ds);
         dx.fixed_rows_mut::<3>(DTH).copy_from(&w);
         dx.fixed_rows_mut::<3>(DV).copy_from(&f);
-        dx
+        (dx, anchor)
     }
 
     /// Advance `s` by `dt` with `substeps` classical RK4 substeps; returns the new
@@ -283,10 +375,12 @@ impl RigidBody {
         let mut x = Self::pack(s);
         let h = dt / f64::from(substeps.max(1));
         for _ in 0..substeps.max(1) {
-            let k1 = self.f(&x, u);
-            let k2 = self.f(&(x + k1 * (0.5 * h)), u);
-            let k3 = self.f(&(x + k2 * (0.5 * h)), u);
-            let k4 = self.f(&(x + k3 * h), u);
+            // Stage 1 with libm; stages 2–4 from its transcendentals.
+            let (k1, a) = self.f(&x, u, None);
+            let a = (!self.libm_every_stage).then_some(&a);
+            let (k2, _) = self.f(&(x + k1 * (0.5 * h)), u, a);
+            let (k3, _) = self.f(&(x + k2 * (0.5 * h)), u, a);
+            let (k4, _) = self.f(&(x + k3 * h), u, a);
             x += (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
             // Keep the quaternion on the unit sphere (the RK4 drift is O(h⁵)).
             let qn = x.fixed_rows::<4>(Q).norm();

@@ -1,0 +1,114 @@
+//! Fidelity of the RK4 stages' transcendentals (aircraft/near.rs): stages 2–4
+//! of a step take sin/cos of the latitude, α, β and the stall blend's e^{Mα}
+//! from stage 1's by angle-addition series instead of libm. Over a 1 h flight
+//! in moderate turbulence the SINS closure (ideal increments from the truth)
+//! and the Schuler response to an initial velocity error must change by less
+//! than 1 % of their own size against the all-libm reference path.
+
+use insloop_core::control::Waypoint;
+use insloop_core::environment::Severity;
+use insloop_core::flight::{Flight, FlightConfig};
+use insloop_core::ins::{Algorithm, Ins, VerticalChannel};
+use insloop_core::nav::{nav_error, NavState};
+
+/// A thesis-like flight: 5 m/s wind, moderate turbulence, a climbing box.
+fn config() -> FlightConfig {
+    let mut c = FlightConfig::default();
+    c.initial.alt_m = 400.0;
+    c.wind.speed_m_s = 5.0;
+    c.wind.from_deg = 270.0;
+    c.turbulence.severity = Severity::Moderate;
+    c.mission.waypoints = vec![
+        Waypoint::ne(4000.0, 0.0, 700.0, 25.0),
+        Waypoint::ne(4000.0, 3000.0, 1000.0, 25.0),
+        Waypoint::ne(0.0, 3000.0, 1000.0, 25.0),
+        Waypoint::ne(0.0, 0.0, 1000.0, 25.0),
+        Waypoint::ne(4000.0, 0.0, 1000.0, 25.0),
+        Waypoint::ne(4000.0, 3000.0, 1000.0, 25.0),
+    ];
+    c
+}
+
+/// Initial north-velocity error of the Schuler run, m/s.
+const DV_NORTH: f64 = 0.5;
+
+struct Flown {
+    /// Largest horizontal closure error, m.
+    closure_m: f64,
+    /// North error of the run started with `DV_NORTH`, every 1 s, m.
+    schuler_north_m: Vec<f64>,
+    /// Truth latitude every 1 s (to show the two paths differ at all).
+    lat: Vec<f64>,
+}
+
+fn fly(libm_every_stage: bool, seconds: usize) -> Flown {
+    let cfg = config();
+    let mut f = Flight::new(&cfg, 7, 0).unwrap();
+    f.aircraft.body.libm_every_stage = libm_every_stage;
+    let earth = f.earth;
+    let t0 = f.truth_nav(25.0).nav;
+    let mut closure = Ins::new(earth, t0, Algorithm::Increments, VerticalChannel::Inertial);
+    let mut v0 = t0;
+    v0.v_n.y += DV_NORTH;
+    let mut schuler = Ins::new(earth, v0, Algorithm::Increments, VerticalChannel::Inertial);
+    let mut out = Flown {
+        closure_m: 0.0,
+        schuler_north_m: Vec::new(),
+        lat: Vec::new(),
+    };
+    let per_s = (1.0 / cfg.dt_s).round() as usize;
+    for k in 1..=seconds * per_s {
+        assert!(f.step().is_ok(), "flight ended at step {k}");
+        let (dth, dv) = f.aircraft.increments();
+        closure.step_increments(&dth, &dv, cfg.dt_s);
+        schuler.step_increments(&dth, &dv, cfg.dt_s);
+        let truth: NavState = f.truth_nav(0.0).nav;
+        let e = nav_error(&earth, closure.state(), &truth);
+        out.closure_m = out.closure_m.max(e.east_m.hypot(e.north_m));
+        if k % per_s == 0 {
+            out.schuler_north_m
+                .push(nav_error(&earth, schuler.state(), &truth).north_m);
+            out.lat.push(truth.lat);
+        }
+    }
+    out
+}
+
+#[test]
+fn val_stage_series_keep_closure_and_schuler_within_1_percent() {
+    let seconds = 3600;
+    let exact = fly(true, seconds);
+    let fast = fly(false, seconds);
+    // The two paths are different computations …
+    assert!(exact.lat != fast.lat, "the switch changed nothing");
+    // … whose closure errors agree to 1 % of their size.
+    let d_closure = (fast.closure_m - exact.closure_m).abs();
+    eprintln!(
+        "closure: libm {:.6e} m, series {:.6e} m, difference {d_closure:.3e} m",
+        exact.closure_m, fast.closure_m
+    );
+    assert!(
+        exact.closure_m > 0.0 && exact.closure_m < 50.0,
+        "{}",
+        exact.closure_m
+    );
+    assert!(d_closure < 0.01 * exact.closure_m, "{d_closure} m");
+    // Schuler: δv/ω_s peak north error (ω_s = √(g/R), period 84.4 min);
+    // the two paths agree to 1 % of the peak at every second.
+    let peak = exact
+        .schuler_north_m
+        .iter()
+        .fold(0.0f64, |m, x| m.max(x.abs()));
+    let omega_s = (9.81f64 / 6.371e6).sqrt();
+    let analytic = DV_NORTH / omega_s;
+    let d_schuler = exact
+        .schuler_north_m
+        .iter()
+        .zip(&fast.schuler_north_m)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    eprintln!(
+        "Schuler: peak {peak:.3} m (δv/ω_s = {analytic:.3} m), largest difference {d_schuler:.3e} m"
+    );
+    assert!((peak / analytic - 1.0).abs() < 0.2, "{peak} vs {analytic}");
+    assert!(d_schuler < 0.01 * peak, "{d_schuler} m");
+}
