@@ -142,20 +142,27 @@ pub struct Aerodynamics {
     pub airframe: Airframe,
     /// e^{M α0} of the stall blend.
     k0: f64,
+    /// 1/(π e AR) of the drag polar.
+    k_ind: f64,
 }
 
 impl Aerodynamics {
     pub fn new(airframe: Airframe) -> Self {
         let lo = &airframe.longitudinal;
         let k0 = (lo.stall_blend_m * lo.stall_alpha0_rad).exp();
-        Self { airframe, k0 }
+        let k_ind = induced_drag_factor(&airframe);
+        Self {
+            airframe,
+            k0,
+            k_ind,
+        }
     }
 
     /// Aerodynamic force (N) and moment (N·m) in body axes.
     #[inline]
     pub fn forces_moments(&self, rho: f64, air: &AirData, rates_b: &V3, u: &Controls) -> (V3, V3) {
         let e = (self.airframe.longitudinal.stall_blend_m * air.alpha).exp();
-        forces_moments_k(&self.airframe, self.k0, e, rho, air, rates_b, u)
+        forces_moments_k(&self.airframe, self.k0, self.k_ind, e, rho, air, rates_b, u)
     }
 
     /// [`Aerodynamics::forces_moments`] with the stall blend's e^{Mα}
@@ -169,7 +176,16 @@ impl Aerodynamics {
         rates_b: &V3,
         u: &Controls,
     ) -> (V3, V3) {
-        forces_moments_k(&self.airframe, self.k0, e_m_alpha, rho, air, rates_b, u)
+        forces_moments_k(
+            &self.airframe,
+            self.k0,
+            self.k_ind,
+            e_m_alpha,
+            rho,
+            air,
+            rates_b,
+            u,
+        )
     }
 
     /// The stall blend's steepness M, 1/rad.
@@ -191,13 +207,22 @@ pub fn forces_moments(
     let lo = &af.longitudinal;
     let k0 = (lo.stall_blend_m * lo.stall_alpha0_rad).exp();
     let e = (lo.stall_blend_m * air.alpha).exp();
-    forces_moments_k(af, k0, e, rho, air, rates_b, u)
+    forces_moments_k(af, k0, induced_drag_factor(af), e, rho, air, rates_b, u)
+}
+
+/// 1/(π e AR), AR = b²/S (B&M eq. 4.11).
+fn induced_drag_factor(af: &Airframe) -> f64 {
+    let g = &af.geometry;
+    let ar = g.wingspan_m * g.wingspan_m / g.wing_area_m2;
+    1.0 / (std::f64::consts::PI * g.oswald * ar)
 }
 
 #[inline]
+#[allow(clippy::too_many_arguments)]
 fn forces_moments_k(
     af: &Airframe,
     k0: f64,
+    k_ind: f64,
     e_m_alpha: f64,
     rho: f64,
     air: &AirData,
@@ -211,9 +236,11 @@ fn forces_moments_k(
     let lo = &af.longitudinal;
     let la = &af.lateral;
     let (p, q, r) = (rates_b.x, rates_b.y, rates_b.z);
-    let qn = c * q / (2.0 * va);
-    let pn = b * p / (2.0 * va);
-    let rn = b * r / (2.0 * va);
+    // One division for the three non-dimensional rates.
+    let half_inv_va = 0.5 / va;
+    let qn = c * q * half_inv_va;
+    let pn = b * p * half_inv_va;
+    let rn = b * r * half_inv_va;
     let alpha = air.alpha;
     let beta = air.beta;
     let (sa, ca) = (air.sin_alpha, air.cos_alpha);
@@ -221,7 +248,10 @@ fn forces_moments_k(
         * (lift_coefficient_e(af, alpha, sa, ca, e_m_alpha, k0)
             + lo.c_l_q * qn
             + lo.c_l_delta_e * u.elevator);
-    let drag = qbar_s * (drag_coefficient(af, alpha) + lo.c_d_q * qn + lo.c_d_delta_e * u.elevator);
+    // The drag polar (`drag_coefficient`) with 1/(π e AR) precomputed.
+    let cl_lin = lo.c_l_0 + lo.c_l_alpha * alpha;
+    let cd = lo.c_d_p + cl_lin * cl_lin * k_ind;
+    let drag = qbar_s * (cd + lo.c_d_q * qn + lo.c_d_delta_e * u.elevator);
     let fx = -drag * ca + lift * sa;
     let fz = -drag * sa - lift * ca;
     let fy = qbar_s

@@ -8,7 +8,7 @@
 pub mod actuators;
 pub mod aerodynamics;
 pub mod airframe;
-mod near;
+pub(crate) mod near;
 pub mod propulsion;
 pub mod rigid_body;
 pub mod trim;

@@ -58,9 +58,54 @@ pub fn atan2_near(z: f64, x: f64, z0: f64, x0: f64, a0: f64) -> f64 {
     let den = x * x0 + z * z0;
     let num = z * x0 - x * z0;
     if den > 0.0 && num.abs() <= ATAN_ASIN_MAX * den {
-        a0 + atan_small(num / den)
-    } else {
-        z.atan2(x)
+        let a = a0 + atan_small(num / den);
+        // Across the ±π cut libm's range is kept.
+        if a.abs() <= std::f64::consts::PI {
+            return a;
+        }
+    }
+    z.atan2(x)
+}
+
+/// atan2 of a slowly turning direction, called once per step (the
+/// autopilot's roll and course, the guidance's path angle): libm when the
+/// direction has turned by more than ~atan(0.02) from that of the last libm
+/// call (the anchor), the series from the anchor otherwise. Every value is
+/// the anchor's libm angle plus one series term, so no error builds up from
+/// step to step.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Atan2Anchor {
+    z0: f64,
+    x0: f64,
+    a0: f64,
+}
+
+impl Atan2Anchor {
+    /// atan2(z, x).
+    #[inline]
+    pub fn atan2(&mut self, z: f64, x: f64) -> f64 {
+        // The default anchor (0, 0) has no direction: libm on the first call.
+        let den = x * self.x0 + z * self.z0;
+        let num = z * self.x0 - x * self.z0;
+        if den > 0.0 && num.abs() <= ATAN_ASIN_MAX * den {
+            let a = self.a0 + atan_small(num / den);
+            if a.abs() <= std::f64::consts::PI {
+                return a;
+            }
+        }
+        let a = z.atan2(x);
+        *self = Self {
+            z0: z,
+            x0: x,
+            a0: a,
+        };
+        a
+    }
+
+    /// atan y (= atan2(y, 1)).
+    #[inline]
+    pub fn atan(&mut self, y: f64) -> f64 {
+        self.atan2(y, 1.0)
     }
 }
 
@@ -149,5 +194,26 @@ mod tests {
         // Outside the series' range: libm.
         assert_eq!(atan2_near(1.0, 1.0, 0.0, 1.0, 0.0), 1f64.atan2(1.0));
         assert_eq!(exp_near(1.0, 0.5, 0.5f64.exp()), 1f64.exp());
+    }
+
+    #[test]
+    fn anchored_atan2_follows_a_turning_direction_without_drift() {
+        // A direction turning by 1e-4 rad per call through a full circle and
+        // across the ±π cut: every value within a few ulp of libm's (the
+        // error does not grow with the number of calls).
+        let mut a = Atan2Anchor::default();
+        let mut worst = 0f64;
+        for k in 0..70_000 {
+            let ang = -3.0 + 1e-4 * k as f64;
+            let (z, x) = (2.0 * ang.sin(), 2.0 * ang.cos());
+            let v = a.atan2(z, x);
+            worst = worst.max((v - z.atan2(x)).abs() / f64::EPSILON);
+        }
+        assert!(worst <= 4.0, "{worst} eps");
+        let mut t = Atan2Anchor::default();
+        for k in 0..1000 {
+            let y = -0.5 + 1e-3 * k as f64;
+            assert!((t.atan(y) - y.atan()).abs() <= 2.0 * f64::EPSILON, "{y}");
+        }
     }
 }

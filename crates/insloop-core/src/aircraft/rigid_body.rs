@@ -284,7 +284,11 @@ impl RigidBody {
         let rn = rho2 + s.alt_m;
         let u_ie = self.earth.omega_ie;
         let w_ie = V3::new(0.0, u_ie * cl, u_ie * sl);
-        let w_en = V3::new(-s.v_n.y / rm, s.v_n.x / rn, s.v_n.x * sl / (rn * cl));
+        // φ̇ = v_N/(ρ1 + h), λ̇ = v_E/((ρ2 + h) cos φ); ω_en = (−φ̇, λ̇ cos φ, λ̇ sin φ).
+        let lat_dot = s.v_n.y / rm;
+        let v_e_rn = s.v_n.x / rn;
+        let lon_dot = v_e_rn / cl;
+        let w_en = V3::new(-lat_dot, v_e_rn, lon_dot * sl);
         let omega_nb_b = s.omega_ib_b - c_bn * (w_ie + w_en);
 
         let v_air_b = c_bn * (s.v_n - u.wind_n);
@@ -322,8 +326,8 @@ impl RigidBody {
                 q[0] * o.z + q[1] * o.y - q[2] * o.x,
             );
         let ds = RigidBodyState {
-            lat: s.v_n.y / rm,
-            lon: s.v_n.x / (rn * cl),
+            lat: lat_dot,
+            lon: lon_dot,
             alt_m: s.v_n.z,
             v_n: a_n,
             q_nb: q_dot,
@@ -352,7 +356,7 @@ impl RigidBody {
         (ds, w, f_imu_b, aux, anchor)
     }
 
-    #[inline]
+    #[inline(always)]
     fn f(&self, x: &X, u: &StepInput, near: Option<&Anchor>) -> (X, Anchor) {
         let s = Self::unpack(x);
         let (ds, w, f, _, anchor) = self.eval(&s, u, near);
@@ -384,7 +388,7 @@ impl RigidBody {
             x += (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
             // Keep the quaternion on the unit sphere (the RK4 drift is O(h⁵)).
             let qn = x.fixed_rows::<4>(Q).norm();
-            x.fixed_rows_mut::<4>(Q).unscale_mut(qn);
+            x.fixed_rows_mut::<4>(Q).scale_mut(1.0 / qn);
         }
         (
             Self::unpack(&x),

@@ -28,6 +28,7 @@
 
 use super::NavInput;
 use crate::aircraft::aerodynamics::{drag_coefficient, Controls};
+use crate::aircraft::near::Atan2Anchor;
 use crate::aircraft::propulsion::Propeller;
 use crate::aircraft::{Airframe, Trim};
 use crate::earth::wrap_pi;
@@ -181,6 +182,9 @@ pub struct Autopilot {
     r_lp: f64,
     washout_gain: f64,
     started: bool,
+    /// Anchors of the roll and course atan2 (`aircraft::near`).
+    roll_atan2: Atan2Anchor,
+    course_atan2: Atan2Anchor,
     /// Last commanded roll and pitch (for logging and tests), rad.
     pub roll_cmd: f64,
     pub pitch_cmd: f64,
@@ -303,6 +307,8 @@ impl Autopilot {
             i_v: 0.0,
             r_lp: 0.0,
             started: false,
+            roll_atan2: Atan2Anchor::default(),
+            course_atan2: Atan2Anchor::default(),
             washout_gain: 1.0 - (-cfg.yaw_washout_rad_s * dt_s).exp(),
             roll_cmd: 0.0,
             pitch_cmd: trim.alpha,
@@ -331,9 +337,9 @@ impl Autopilot {
         // row 2 of c_nb holds the Up components of the body axes.
         let c = &input.nav.c_nb;
         let pitch = c[(2, 0)].clamp(-1.0, 1.0).asin();
-        let roll = (-c[(2, 1)]).atan2(-c[(2, 2)]);
+        let roll = self.roll_atan2.atan2(-c[(2, 1)], -c[(2, 2)]);
         let v = &input.nav.v_n;
-        let course = v.x.atan2(v.y);
+        let course = self.course_atan2.atan2(v.x, v.y);
         let (p, q, r) = (input.omega_b.x, input.omega_b.y, input.omega_b.z);
 
         // Lateral: course → roll → aileron.

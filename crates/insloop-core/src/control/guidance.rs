@@ -16,6 +16,7 @@
 //! with the ellipsoid radii at the origin.
 
 use super::AutopilotCommand;
+use crate::aircraft::near::Atan2Anchor;
 use crate::earth::{wrap_pi, Earth};
 use crate::error::{Error, Result};
 use crate::nav::NavState;
@@ -203,6 +204,8 @@ pub struct Guidance {
     /// Signed cross-track error of the current leg (right of the path > 0), m;
     /// radial error d − R in orbit.
     pub cross_track_m: f64,
+    /// Anchor of the path-following atan (`aircraft::near`).
+    path_atan: Atan2Anchor,
 }
 
 impl Guidance {
@@ -285,6 +288,7 @@ impl Guidance {
             hold,
             mode,
             cross_track_m: 0.0,
+            path_atan: Atan2Anchor::default(),
         })
     }
 
@@ -331,7 +335,8 @@ impl Guidance {
                 let e_py = -qe * (pn - r[0]) + qn * (pe - r[1]);
                 self.cross_track_m = e_py;
                 let chi_inf = self.cfg.chi_inf_deg.to_radians();
-                let chi_c = chi_q - chi_inf * (2.0 / PI) * (self.cfg.k_path_per_m * e_py).atan();
+                let chi_c = chi_q
+                    - chi_inf * (2.0 / PI) * self.path_atan.atan(self.cfg.k_path_per_m * e_py);
                 AutopilotCommand {
                     course: wrap_pi(chi_c),
                     altitude_m: w1[2],
