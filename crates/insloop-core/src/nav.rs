@@ -64,6 +64,19 @@ impl NavError {
 /// Position error in metres along the truth's local E, N, U; angle errors
 /// wrapped to (−π, π].
 pub fn nav_error(earth: &Earth, est: &NavState, truth: &NavState) -> NavError {
+    nav_error_euler(earth, est, truth, &est.euler(), &truth.euler())
+}
+
+/// [`nav_error`] with the two states' Euler angles given (a caller that has
+/// them already, e.g. the recorder, which also records them).
+#[inline]
+pub fn nav_error_euler(
+    earth: &Earth,
+    est: &NavState,
+    truth: &NavState,
+    ei: &Euler,
+    et: &Euler,
+) -> NavError {
     let d = earth.enu_offset_m(
         est.lat,
         est.lon,
@@ -72,8 +85,6 @@ pub fn nav_error(earth: &Earth, est: &NavState, truth: &NavState) -> NavError {
         truth.lon,
         truth.alt_m,
     );
-    let ei = est.euler();
-    let et = truth.euler();
     NavError {
         east_m: d[0],
         north_m: d[1],

@@ -211,6 +211,17 @@ impl Isa {
         }
     }
 
+    /// Temperature and density as [`Isa::sample`], with the pressure from
+    /// the anchor's (see [`PressureAnchor`]); no speed of sound.
+    #[inline]
+    pub fn temperature_density_near(&self, alt_m: f64, anchor: &mut PressureAnchor) -> (f64, f64) {
+        let h = geopotential_m(alt_m).clamp(H_MIN_M, H_MAX_M);
+        let layer = layer_at(h);
+        let p = anchor.pressure(layer, h);
+        let t = layer.temperature(h) + self.temperature_offset_k;
+        (t, p / (R_AIR * t))
+    }
+
     /// Standard-day temperature, K, at geometric altitude `alt_m` (the same
     /// layers and clamping as [`Isa::sample`], no offset).
     #[inline]
@@ -233,9 +244,117 @@ impl Isa {
     }
 }
 
+/// The pressure at heights near that of its last powf/exp evaluation (the
+/// anchor H0, P0 = P(H0)), for the per-step environment, whose height moves by
+/// centimetres a step. In a gradient layer (eq. 33a)
+/// P(H) = P0 (1 + x)^{−n}, x = L (H − H0)/T(H0), n = g0 M0/(R* L),
+/// evaluated as P0 e^y, y = −n ln(1 + x); in the isothermal layer (eq. 33b)
+/// y = −g0 M0 (H − H0)/(R* T_b). ln(1 + x) and e^y − 1 are Maclaurin series
+/// while |x| ≤ 2e-4 and |y| ≤ 1.1e-3 (about ±9 m): the first omitted terms
+/// are < 1e-19 of the kept ones, so P is within a few ulp of the direct
+/// formula; farther away the direct formula is evaluated and becomes the
+/// new anchor, so errors never accumulate.
+#[derive(Clone, Copy, Debug)]
+pub struct PressureAnchor {
+    h0: f64,
+    t0: f64,
+    p0: f64,
+    /// Base height of the anchor's layer (NaN: no anchor yet).
+    layer_h_b: f64,
+}
+
+impl Default for PressureAnchor {
+    fn default() -> Self {
+        Self {
+            h0: f64::NAN,
+            t0: f64::NAN,
+            p0: f64::NAN,
+            layer_h_b: f64::NAN,
+        }
+    }
+}
+
+/// Largest |x| of the ln(1 + x) series.
+const LN1P_MAX: f64 = 2e-4;
+/// Largest |y| of the e^y series.
+const EXPM1_MAX: f64 = 1.1e-3;
+
+impl PressureAnchor {
+    #[inline]
+    fn pressure(&mut self, layer: &Layer, h: f64) -> f64 {
+        if layer.h_b == self.layer_h_b {
+            let dh = h - self.h0;
+            let y = if layer.lapse == 0.0 {
+                -G0 * dh / (R_AIR * self.t0)
+            } else {
+                let x = layer.lapse * dh / self.t0;
+                if x.abs() <= LN1P_MAX {
+                    // ln(1 + x) to x⁵.
+                    let ln1p =
+                        x * (1.0 - x * (1.0 / 2.0 - x * (1.0 / 3.0 - x * (1.0 / 4.0 - x / 5.0))));
+                    -G0 / (R_AIR * layer.lapse) * ln1p
+                } else {
+                    f64::INFINITY
+                }
+            };
+            if y.abs() <= EXPM1_MAX {
+                // e^y − 1 to y⁶.
+                let em1 = y
+                    * (1.0
+                        + y / 2.0
+                            * (1.0
+                                + y / 3.0 * (1.0 + y / 4.0 * (1.0 + y / 5.0 * (1.0 + y / 6.0)))));
+                return self.p0 + self.p0 * em1;
+            }
+        }
+        let p = layer.pressure(h);
+        *self = Self {
+            h0: h,
+            t0: layer.temperature(h),
+            p0: p,
+            layer_h_b: layer.h_b,
+        };
+        p
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn anchored_pressure_is_the_direct_formula_to_a_few_ulp() {
+        // A climb from −1 km to 40 km in 1 cm steps, across three layer
+        // boundaries, then a descent: density within 4 ulp of `sample`'s.
+        let isa = Isa::new(&AtmosphereConfig {
+            temperature_offset_k: 7.0,
+        });
+        let mut anchor = PressureAnchor::default();
+        let mut worst = 0f64;
+        let mut refreshes = 0;
+        let mut h = -1000.0;
+        let mut step = |h: f64, anchor: &mut PressureAnchor| {
+            let before = anchor.h0;
+            let (t, rho) = isa.temperature_density_near(h, anchor);
+            let s = isa.sample(h);
+            assert_eq!(t, s.temperature_k);
+            if anchor.h0 != before {
+                refreshes += 1;
+            }
+            (rho - s.density_kg_m3).abs() / (f64::EPSILON * s.density_kg_m3)
+        };
+        while h < 40_000.0 {
+            worst = worst.max(step(h, &mut anchor));
+            h += 0.37;
+        }
+        while h > 0.0 {
+            worst = worst.max(step(h, &mut anchor));
+            h -= 1.1;
+        }
+        assert!(worst <= 4.0, "{worst} ulp");
+        // The series did the work: one direct evaluation per ~9 m or so.
+        assert!(refreshes < 20_000, "{refreshes}");
+    }
 
     #[test]
     fn exponent_is_standard() {

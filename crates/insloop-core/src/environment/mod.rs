@@ -9,7 +9,7 @@ pub mod atmosphere;
 pub mod dryden;
 pub mod wind;
 
-pub use atmosphere::{AirSample, AtmosphereConfig, Isa};
+pub use atmosphere::{AirSample, AtmosphereConfig, Isa, PressureAnchor};
 pub use dryden::{Dryden, DrydenParams, Severity, TurbulenceConfig, TurbulenceSample};
 pub use wind::{DiscreteGust, GustConfig, SteadyWind, WindConfig};
 
@@ -75,6 +75,7 @@ pub struct Environment {
     pub ground_alt_m: f64,
     air_distance_m: f64,
     dt_s: f64,
+    pressure: PressureAnchor,
 }
 
 impl Environment {
@@ -114,6 +115,7 @@ impl Environment {
             ground_alt_m: cfg.ground_alt_m,
             air_distance_m: 0.0,
             dt_s,
+            pressure: PressureAnchor::default(),
         })
     }
 
@@ -123,7 +125,8 @@ impl Environment {
     #[inline]
     pub fn step(&mut self, t_s: f64, alt_m: f64, airspeed_m_s: f64, c_nb: &M3) -> EnvSample {
         let agl = alt_m - self.ground_alt_m;
-        let air = self.isa.sample(alt_m);
+        let (temperature_k, density_kg_m3) =
+            self.isa.temperature_density_near(alt_m, &mut self.pressure);
         self.air_distance_m += airspeed_m_s * self.dt_s;
         let mut gust_b = V3::zeros();
         for g in &mut self.gusts {
@@ -137,8 +140,8 @@ impl Environment {
         }
         let wind_n = self.steady.wind_n(agl) + c_nb * gust_b;
         EnvSample {
-            density_kg_m3: air.density_kg_m3,
-            temperature_k: air.temperature_k,
+            density_kg_m3,
+            temperature_k,
             wind_n,
             gust_rate_b: rate_b,
         }

@@ -22,7 +22,7 @@ use crate::flight::{Flight, FlightStatus};
 use crate::imu::{Imu, ImuOutput, SensorPerturbation};
 use crate::ins::VerticalChannel;
 use crate::ins::{Ins, SampleForm};
-use crate::nav::{nav_error, runaway, Divergence, NavState};
+use crate::nav::{nav_error_euler, runaway, Divergence, NavState};
 use crate::navigator::filter::Ekf;
 use crate::navigator::{Aiding, ImuSample, Navigator};
 use crate::sensors::{Pitot, SensorTruth, Sensors};
@@ -296,12 +296,23 @@ impl Sim {
     }
 
     fn row_main(&mut self) -> Row {
-        let t = self.flight.truth();
-        let truth = t.nav();
+        // The truth from the state, not `Flight::truth` (whose derivative
+        // evaluation gives nothing the row records).
+        let s = &self.flight.aircraft.state;
+        let wind_n = self.flight.aircraft.last_input().wind_n;
+        let truth = NavState {
+            lat: s.lat,
+            lon: s.lon,
+            alt_m: s.alt_m,
+            v_n: s.v_n,
+            c_nb: s.c_nb(),
+        };
+        // |C_bn (v_n − w_n)|: the airspeed of the air data, same expression.
+        let airspeed_m_s = (truth.c_nb.transpose() * (s.v_n - wind_n)).norm();
         let ins = *self.navigator.state();
         let et = euler_from_c_nb(&truth.c_nb);
         let ei = euler_from_c_nb(&ins.c_nb);
-        let er = nav_error(&self.earth, &ins, &truth).row_deg();
+        let er = nav_error_euler(&self.earth, &ins, &truth, &ei, &et).row_deg();
         let c = self.flight.controls();
         let cmd = self.flight.last_command;
         let [acc, gyr, acc_t, gyr_t] = means(&self.sums);
@@ -316,7 +327,7 @@ impl Sim {
             true_heading_deg: et.heading.to_degrees(),
             true_pitch_deg: et.pitch.to_degrees(),
             true_roll_deg: wrap180(et.roll.to_degrees()),
-            airspeed_m_s: t.airspeed_m_s,
+            airspeed_m_s,
             ins_lat_deg: ins.lat.to_degrees(),
             ins_lon_deg: wrap180(ins.lon.to_degrees()),
             ins_alt_m: ins.alt_m,
@@ -337,14 +348,14 @@ impl Sim {
             err_roll_deg: er[8],
             imu_temp_c: self.last_thermal.0,
             imu_temp_meas_c: self.last_thermal.1,
-            wind_east_m_s: t.wind_n.x,
-            wind_north_m_s: t.wind_n.y,
-            wind_up_m_s: t.wind_n.z,
+            wind_east_m_s: wind_n.x,
+            wind_north_m_s: wind_n.y,
+            wind_up_m_s: wind_n.z,
             elevator_deg: c.elevator.to_degrees(),
             aileron_deg: c.aileron.to_degrees(),
             rudder_deg: c.rudder.to_degrees(),
             throttle: c.throttle,
-            cmd_course_deg: cmd.course.to_degrees().rem_euclid(360.0),
+            cmd_course_deg: rem_360(cmd.course.to_degrees()),
             cmd_alt_m: cmd.altitude_m,
             cmd_airspeed_m_s: cmd.airspeed_m_s,
             airspeed_meas_m_s: self.sensors.pitot.last_m_s(),
@@ -447,7 +458,18 @@ fn push_first(first: &mut Option<(f64, FullRow)>, out: &mut RunOutput) {
 
 #[inline]
 fn wrap180(x: f64) -> f64 {
-    180.0 - (180.0 - x).rem_euclid(360.0)
+    180.0 - rem_360(180.0 - x)
+}
+
+/// x.rem_euclid(360) without the fmod call when x is in [0, 360) already
+/// (where rem_euclid returns x itself, −0.0 included).
+#[inline]
+fn rem_360(x: f64) -> f64 {
+    if (0.0..360.0).contains(&x) {
+        x
+    } else {
+        x.rem_euclid(360.0)
+    }
 }
 
 fn flight_status(s: &FlightStatus) -> RunStatus {
