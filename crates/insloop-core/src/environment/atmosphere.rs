@@ -324,8 +324,10 @@ mod tests {
 
     #[test]
     fn anchored_pressure_is_the_direct_formula_to_a_few_ulp() {
-        // A climb from −1 km to 40 km in 1 cm steps, across three layer
-        // boundaries, then a descent: density within 4 ulp of `sample`'s.
+        // A climb from −1 km to 40 km, across three layer boundaries, then a
+        // descent. The direct formula itself carries the rounding of its base
+        // T_b/T (~1.5 ulp) raised to the power n = g0 M0/(R* L) (5.3 in the
+        // troposphere, 34 at 20–32 km), so the two agree to (3n + 4) ulp.
         let isa = Isa::new(&AtmosphereConfig {
             temperature_offset_k: 7.0,
         });
@@ -341,7 +343,9 @@ mod tests {
             if anchor.h0 != before {
                 refreshes += 1;
             }
-            (rho - s.density_kg_m3).abs() / (f64::EPSILON * s.density_kg_m3)
+            let l = layer_at(geopotential_m(h)).lapse;
+            let n = if l == 0.0 { 0.0 } else { (G0 / (R_AIR * l)).abs() };
+            (rho - s.density_kg_m3).abs() / (f64::EPSILON * s.density_kg_m3) / (3.0 * n + 4.0)
         };
         while h < 40_000.0 {
             worst = worst.max(step(h, &mut anchor));
@@ -351,7 +355,7 @@ mod tests {
             worst = worst.max(step(h, &mut anchor));
             h -= 1.1;
         }
-        assert!(worst <= 4.0, "{worst} ulp");
+        assert!(worst <= 1.0, "{worst} of the bound");
         // The series did the work: one direct evaluation per ~9 m or so.
         assert!(refreshes < 20_000, "{refreshes}");
     }
