@@ -16,8 +16,9 @@ const SIN_COS_MAX: f64 = 1e-3;
 /// Largest |t| for the atan and asin series: the omitted term t¹¹/11 is
 /// < 2e-18 of t there.
 const ATAN_ASIN_MAX: f64 = 0.02;
-/// Largest |y| for the exp series: the omitted term y⁷/7! is < 2e-18 there.
-const EXP_MAX: f64 = 0.01;
+/// Largest |y| for the exp series: the omitted term y¹¹/11! is < 3e-19
+/// there (the stall blend's M = 50/rad makes y = M Δα ~ 0.05 in gusts).
+const EXP_MAX: f64 = 0.1;
 
 /// (sin x, cos x) from (sin x0, cos x0):
 /// sin(x0 + d) = s0 + (c0 sin d − s0 (1 − cos d)),
@@ -128,10 +129,23 @@ pub fn exp_near(x: f64, x0: f64, e0: f64) -> f64 {
     if !(y.abs() <= EXP_MAX) || !e0.is_finite() || e0 == 0.0 {
         return x.exp();
     }
-    let em1 = y
-        * (1.0
-            + y * (1.0 / 2.0
-                + y * (1.0 / 6.0 + y * (1.0 / 24.0 + y * (1.0 / 120.0 + y * (1.0 / 720.0))))));
+    // e^y − 1 = y (1 + y/2 (1 + y/3 (… (1 + y/10)))).
+    const INV: [f64; 9] = [
+        1.0 / 2.0,
+        1.0 / 3.0,
+        1.0 / 4.0,
+        1.0 / 5.0,
+        1.0 / 6.0,
+        1.0 / 7.0,
+        1.0 / 8.0,
+        1.0 / 9.0,
+        1.0 / 10.0,
+    ];
+    let mut em1 = 1.0;
+    for inv in INV.iter().rev() {
+        em1 = 1.0 + y * inv * em1;
+    }
+    let em1 = y * em1;
     e0 + e0 * em1
 }
 
@@ -186,7 +200,7 @@ mod tests {
                 let b = asin_ratio_near(y, h, r, y0, h0, r0, b0);
                 wb = wb.max((b - (y / r).asin()).abs() / f64::EPSILON);
                 // e^{Mα} of the stall blend (M = 50).
-                let (xe0, xe) = (50.0 * a0, 50.0 * a0 + d * 0.5);
+                let (xe0, xe) = (50.0 * a0, 50.0 * a0 + d * 5.0);
                 we = we.max(ulps(exp_near(xe, xe0, xe0.exp()), xe.exp()));
             }
         }

@@ -344,7 +344,11 @@ mod tests {
                 refreshes += 1;
             }
             let l = layer_at(geopotential_m(h)).lapse;
-            let n = if l == 0.0 { 0.0 } else { (G0 / (R_AIR * l)).abs() };
+            let n = if l == 0.0 {
+                0.0
+            } else {
+                (G0 / (R_AIR * l)).abs()
+            };
             (rho - s.density_kg_m3).abs() / (f64::EPSILON * s.density_kg_m3) / (3.0 * n + 4.0)
         };
         while h < 40_000.0 {
