@@ -32,8 +32,11 @@ pub fn sin_cos_near(x: f64, x0: f64, s0: f64, c0: f64) -> (f64, f64) {
     let d2 = d * d;
     // sin d = d (1 − d²/6 (1 − d²/20 (1 − d²/42))),
     // 1 − cos d = d²/2 (1 − d²/12 (1 − d²/30 (1 − d²/56))).
-    let sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0)));
-    let vd = d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)));
+    // (Constant reciprocals: multiplications, not divisions, in the step.)
+    let sd = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0))));
+    let vd = d2
+        * 0.5
+        * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0) * (1.0 - d2 * (1.0 / 56.0))));
     (s0 + (c0 * sd - s0 * vd), c0 - (s0 * sd + c0 * vd))
 }
 
@@ -41,7 +44,7 @@ pub fn sin_cos_near(x: f64, x0: f64, s0: f64, c0: f64) -> (f64, f64) {
 #[inline]
 fn atan_small(t: f64) -> f64 {
     let t2 = t * t;
-    t * (1.0 - t2 * (1.0 / 3.0 - t2 * (1.0 / 5.0 - t2 * (1.0 / 7.0 - t2 / 9.0))))
+    t * (1.0 - t2 * (1.0 / 3.0 - t2 * (1.0 / 5.0 - t2 * (1.0 / 7.0 - t2 * (1.0 / 9.0)))))
 }
 
 /// asin s for |s| ≤ ATAN_ASIN_MAX (Maclaurin series to s⁹).

@@ -159,7 +159,8 @@ impl Anchor {
         let a0 = &self.v_air_b;
         let alpha = near::atan2_near(v.z, v.x, a0.z, a0.x, self.air.alpha);
         let (sin_alpha, cos_alpha) = if uw > 0.0 {
-            (v.z / uw, v.x / uw)
+            let inv = 1.0 / uw;
+            (v.z * inv, v.x * inv)
         } else {
             (0.0, 1.0)
         };

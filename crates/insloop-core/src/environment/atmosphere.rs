@@ -257,8 +257,11 @@ impl Isa {
 #[derive(Clone, Copy, Debug)]
 pub struct PressureAnchor {
     h0: f64,
-    t0: f64,
     p0: f64,
+    /// x (or y, isothermal) per metre of ΔH.
+    k_dh: f64,
+    /// −g0 M0/(R* L): y per unit ln(1 + x).
+    k_ln: f64,
     /// Base height of the anchor's layer (NaN: no anchor yet).
     layer_h_b: f64,
 }
@@ -267,8 +270,9 @@ impl Default for PressureAnchor {
     fn default() -> Self {
         Self {
             h0: f64::NAN,
-            t0: f64::NAN,
             p0: f64::NAN,
+            k_dh: f64::NAN,
+            k_ln: f64::NAN,
             layer_h_b: f64::NAN,
         }
     }
@@ -284,15 +288,17 @@ impl PressureAnchor {
     fn pressure(&mut self, layer: &Layer, h: f64) -> f64 {
         if layer.h_b == self.layer_h_b {
             let dh = h - self.h0;
+            // y = ln(P/P0): the factors 1/T0 and −g0 M0/(R* L) are the
+            // anchor's (`k_dh`, `k_ln`), so the step multiplies only.
             let y = if layer.lapse == 0.0 {
-                -G0 * dh / (R_AIR * self.t0)
+                self.k_dh * dh
             } else {
-                let x = layer.lapse * dh / self.t0;
+                let x = self.k_dh * dh;
                 if x.abs() <= LN1P_MAX {
                     // ln(1 + x) to x⁵.
                     let ln1p =
-                        x * (1.0 - x * (1.0 / 2.0 - x * (1.0 / 3.0 - x * (1.0 / 4.0 - x / 5.0))));
-                    -G0 / (R_AIR * layer.lapse) * ln1p
+                        x * (1.0 - x * (0.5 - x * (1.0 / 3.0 - x * (0.25 - x * (1.0 / 5.0)))));
+                    self.k_ln * ln1p
                 } else {
                     f64::INFINITY
                 }
@@ -301,18 +307,32 @@ impl PressureAnchor {
                 // e^y − 1 to y⁶.
                 let em1 = y
                     * (1.0
-                        + y / 2.0
+                        + y * 0.5
                             * (1.0
-                                + y / 3.0 * (1.0 + y / 4.0 * (1.0 + y / 5.0 * (1.0 + y / 6.0)))));
+                                + y * (1.0 / 3.0)
+                                    * (1.0
+                                        + y * 0.25
+                                            * (1.0 + y * (1.0 / 5.0) * (1.0 + y * (1.0 / 6.0))))));
                 return self.p0 + self.p0 * em1;
             }
         }
         let p = layer.pressure(h);
+        let t0 = layer.temperature(h);
         *self = Self {
             h0: h,
-            t0: layer.temperature(h),
             p0: p,
             layer_h_b: layer.h_b,
+            // Isothermal: y = −g0 M0 ΔH/(R* T_b); gradient: x = L ΔH/T0.
+            k_dh: if layer.lapse == 0.0 {
+                -G0 / (R_AIR * t0)
+            } else {
+                layer.lapse / t0
+            },
+            k_ln: if layer.lapse == 0.0 {
+                0.0
+            } else {
+                -G0 / (R_AIR * layer.lapse)
+            },
         };
         p
     }
