@@ -40,13 +40,6 @@ impl AirData {
     /// From the air-relative velocity in body axes (B&M eq. 2.8).
     #[inline]
     pub fn from_body(v_air_b: &V3) -> Self {
-        Self::from_body_uw(v_air_b).0
-    }
-
-    /// [`AirData::from_body`] and √(u² + w²), the airspeed in the plane of
-    /// symmetry (= V cos β).
-    #[inline]
-    pub fn from_body_uw(v_air_b: &V3) -> (Self, f64) {
         let va = v_air_b.norm();
         let alpha = v_air_b.z.atan2(v_air_b.x);
         let uw = v_air_b.x.hypot(v_air_b.z);
@@ -60,16 +53,13 @@ impl AirData {
         } else {
             0.0
         };
-        (
-            Self {
-                va,
-                alpha,
-                beta,
-                sin_alpha,
-                cos_alpha,
-            },
-            uw,
-        )
+        Self {
+            va,
+            alpha,
+            beta,
+            sin_alpha,
+            cos_alpha,
+        }
     }
 }
 

@@ -16,7 +16,7 @@ pub mod trim;
 pub use actuators::{Actuator, Actuators};
 pub use aerodynamics::{AirData, Controls};
 pub use airframe::Airframe;
-pub use rigid_body::{Aux, RigidBody, RigidBodyState, StepInput};
+pub use rigid_body::{Aux, RigidBody, RigidBodyState, StageAnchors, StepInput};
 pub use trim::{trim, Trim, TrimCondition};
 
 use crate::attitude::{M3, V3};
@@ -73,6 +73,8 @@ pub struct Aircraft {
     last_input: StepInput,
     dtheta_b: V3,
     dv_b: V3,
+    /// The transcendentals' anchors, carried from step to step.
+    anchors: StageAnchors,
 }
 
 impl Aircraft {
@@ -92,13 +94,16 @@ impl Aircraft {
             last_input: input,
             dtheta_b: V3::zeros(),
             dv_b: V3::zeros(),
+            anchors: StageAnchors::default(),
         }
     }
 
     /// Advance by `dt` with inputs held.
     #[inline]
     pub fn step(&mut self, input: &StepInput, dt: f64) {
-        let (s, dth, dv) = self.body.step(&self.state, input, dt, self.substeps);
+        let (s, dth, dv) =
+            self.body
+                .step_anchored(&self.state, input, dt, self.substeps, &mut self.anchors);
         self.state = s;
         self.dtheta_b = dth;
         self.dv_b = dv;

@@ -1,14 +1,17 @@
-//! Transcendental functions near a reference point whose value is known.
+//! Transcendental functions of slowly moving arguments, from an anchor.
 //!
-//! The four RK4 stages of one step evaluate sin/cos of the latitude, the angle
-//! of attack α = atan2(w, u), the sideslip β = asin(v/V) and the stall blend's
-//! e^{Mα} at arguments that differ from those of the first stage by a
-//! fraction of a step's motion (latitude: ~1e-8 rad; α, β: ~1e-4 rad). The
-//! first stage calls libm; the others add the difference by the angle-addition
-//! identities, with the small-angle functions as truncated Taylor series whose
-//! first omitted term is below 1e-17 of the kept ones (so each result is
-//! within a few ulp of libm's). Outside the series' range every function falls
-//! back to libm, so no input is ever approximated more coarsely.
+//! The derivative of the 6-DOF body (four RK4 stages a step) needs sin/cos of
+//! the latitude, the angle of attack α = atan2(w, u), the sideslip
+//! β = asin(v/V) and the stall blend's e^{Mα}; the autopilot needs roll and
+//! course angles, the guidance an atan. Their arguments move by a fraction of
+//! one step's motion between calls (latitude ~1e-8 rad, angles ~1e-4 rad).
+//! Each anchor keeps the libm value at one argument (its last libm call) and
+//! returns, for nearby arguments, that value plus the difference by the
+//! angle-addition identities, the small-angle functions as truncated Taylor
+//! series whose first omitted term is below 1e-17 of the kept ones: every
+//! result is within a few ulp of libm's, and — the anchor being a libm value,
+//! not the previous result — no error builds up from call to call. Beyond
+//! the series' range libm is called and becomes the new anchor.
 
 /// Largest |d| (rad) for the sin/cos series: the omitted terms d⁹/9! and
 /// d¹⁰/10! are < 1e-30 of d there.
@@ -24,7 +27,7 @@ const EXP_MAX: f64 = 0.1;
 /// sin(x0 + d) = s0 + (c0 sin d − s0 (1 − cos d)),
 /// cos(x0 + d) = c0 − (s0 sin d + c0 (1 − cos d)).
 #[inline]
-pub fn sin_cos_near(x: f64, x0: f64, s0: f64, c0: f64) -> (f64, f64) {
+fn sin_cos_near(x: f64, x0: f64, s0: f64, c0: f64) -> (f64, f64) {
     let d = x - x0;
     if !(d.abs() <= SIN_COS_MAX) {
         return x.sin_cos();
@@ -51,24 +54,104 @@ fn atan_small(t: f64) -> f64 {
 #[inline]
 fn asin_small(s: f64) -> f64 {
     let s2 = s * s;
-    s * (1.0 + s2 * (1.0 / 6.0 + s2 * (3.0 / 40.0 + s2 * (5.0 / 112.0 + s2 * 35.0 / 1152.0))))
+    s * (1.0 + s2 * (1.0 / 6.0 + s2 * (3.0 / 40.0 + s2 * (5.0 / 112.0 + s2 * (35.0 / 1152.0)))))
 }
 
-/// atan2(z, x) from a0 = atan2(z0, x0): the angle between (x0, z0) and
-/// (x, z) has tangent t = (z x0 − x z0)/(x x0 + z z0), so
-/// atan2(z, x) = a0 + atan t while the two directions are within 90°.
-#[inline]
-pub fn atan2_near(z: f64, x: f64, z0: f64, x0: f64, a0: f64) -> f64 {
-    let den = x * x0 + z * z0;
-    let num = z * x0 - x * z0;
-    if den > 0.0 && num.abs() <= ATAN_ASIN_MAX * den {
-        let a = a0 + atan_small(num / den);
-        // Across the ±π cut libm's range is kept.
-        if a.abs() <= std::f64::consts::PI {
-            return a;
+/// sin and cos of a slowly moving angle (the latitude): libm when it has
+/// moved more than `SIN_COS_MAX` from the anchor (its last libm argument),
+/// [`sin_cos_near`] from the anchor otherwise.
+#[derive(Clone, Copy, Debug)]
+pub struct SinCosAnchor {
+    x0: f64,
+    s0: f64,
+    c0: f64,
+}
+
+impl Default for SinCosAnchor {
+    /// No anchor: libm on the first call.
+    fn default() -> Self {
+        Self {
+            x0: f64::NAN,
+            s0: f64::NAN,
+            c0: f64::NAN,
         }
     }
-    z.atan2(x)
+}
+
+impl SinCosAnchor {
+    #[inline]
+    pub fn sin_cos(&mut self, x: f64) -> (f64, f64) {
+        if (x - self.x0).abs() <= SIN_COS_MAX {
+            return sin_cos_near(x, self.x0, self.s0, self.c0);
+        }
+        let (s, c) = x.sin_cos();
+        *self = Self {
+            x0: x,
+            s0: s,
+            c0: c,
+        };
+        (s, c)
+    }
+}
+
+/// e^x of a slowly moving argument (the stall blend's Mα): libm when it has
+/// moved more than `EXP_MAX` from the anchor, [`exp_near`] otherwise.
+#[derive(Clone, Copy, Debug)]
+pub struct ExpAnchor {
+    x0: f64,
+    e0: f64,
+}
+
+impl Default for ExpAnchor {
+    fn default() -> Self {
+        Self {
+            x0: f64::NAN,
+            e0: f64::NAN,
+        }
+    }
+}
+
+impl ExpAnchor {
+    #[inline]
+    pub fn exp(&mut self, x: f64) -> f64 {
+        let y = x - self.x0;
+        if y.abs() <= EXP_MAX && self.e0.is_finite() && self.e0 != 0.0 {
+            return exp_near(x, self.x0, self.e0);
+        }
+        let e = x.exp();
+        *self = Self { x0: x, e0: e };
+        e
+    }
+}
+
+/// asin(y/r) of a slowly turning vector (the sideslip, y = v, r = V,
+/// h = √(u² + w²)): libm when the angle has moved more than ~0.02 from the
+/// anchor, [`asin_ratio_near`]'s series otherwise.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct AsinRatioAnchor {
+    y0: f64,
+    h0: f64,
+    r0: f64,
+    b0: f64,
+}
+
+impl AsinRatioAnchor {
+    #[inline]
+    pub fn asin_ratio(&mut self, y: f64, h: f64, r: f64) -> f64 {
+        // The default anchor (r0 = 0) gives a non-finite s: libm.
+        let s = (y * self.h0 - h * self.y0) / (r * self.r0);
+        if s.abs() <= ATAN_ASIN_MAX {
+            return self.b0 + asin_small(s);
+        }
+        let b = (y / r).clamp(-1.0, 1.0).asin();
+        *self = Self {
+            y0: y,
+            h0: h,
+            r0: r,
+            b0: b,
+        };
+        b
+    }
 }
 
 /// atan2 of a slowly turning direction, called once per step (the
@@ -113,43 +196,38 @@ impl Atan2Anchor {
     }
 }
 
-/// asin(y/r) from b0 = asin(y0/r0), with h = √(r² − y²) ≥ 0 and h0 likewise
-/// (the cosines times r): sin(b − b0) = (y h0 − h y0)/(r r0).
-#[inline]
-pub fn asin_ratio_near(y: f64, h: f64, r: f64, y0: f64, h0: f64, r0: f64, b0: f64) -> f64 {
-    let s = (y * h0 - h * y0) / (r * r0);
-    if s.abs() <= ATAN_ASIN_MAX {
-        b0 + asin_small(s)
-    } else {
-        (y / r).clamp(-1.0, 1.0).asin()
-    }
-}
-
 /// e^{x} from e0 = e^{x0}: e^{x0} · e^{x − x0}.
 #[inline]
-pub fn exp_near(x: f64, x0: f64, e0: f64) -> f64 {
+fn exp_near(x: f64, x0: f64, e0: f64) -> f64 {
     let y = x - x0;
     if !(y.abs() <= EXP_MAX) || !e0.is_finite() || e0 == 0.0 {
         return x.exp();
     }
-    // e^y − 1 = y (1 + y/2 (1 + y/3 (… (1 + y/10)))).
-    const INV: [f64; 9] = [
+    // e^y = Σ y^k/k!, k ≤ 10, by Estrin's scheme (pairs, then powers
+    // y², y⁴, y⁸): a short dependency chain instead of ten nested steps.
+    const C: [f64; 11] = [
+        1.0,
+        1.0,
         1.0 / 2.0,
-        1.0 / 3.0,
-        1.0 / 4.0,
-        1.0 / 5.0,
         1.0 / 6.0,
-        1.0 / 7.0,
-        1.0 / 8.0,
-        1.0 / 9.0,
-        1.0 / 10.0,
+        1.0 / 24.0,
+        1.0 / 120.0,
+        1.0 / 720.0,
+        1.0 / 5040.0,
+        1.0 / 40320.0,
+        1.0 / 362_880.0,
+        1.0 / 3_628_800.0,
     ];
-    let mut em1 = 1.0;
-    for inv in INV.iter().rev() {
-        em1 = 1.0 + y * inv * em1;
-    }
-    let em1 = y * em1;
-    e0 + e0 * em1
+    let y2 = y * y;
+    let y4 = y2 * y2;
+    let y8 = y4 * y4;
+    let p01 = C[0] + C[1] * y;
+    let p23 = C[2] + C[3] * y;
+    let p45 = C[4] + C[5] * y;
+    let p67 = C[6] + C[7] * y;
+    let p8_10 = C[8] + C[9] * y + C[10] * y2;
+    let p = (p01 + y2 * p23) + y4 * (p45 + y2 * p67) + y8 * p8_10;
+    e0 * p
 }
 
 #[cfg(test)]
@@ -184,33 +262,29 @@ mod tests {
     }
 
     #[test]
-    fn atan2_asin_exp_near_are_libm_to_a_few_ulp() {
-        let (mut wa, mut wb, mut we) = (0f64, 0f64, 0f64);
-        for i in 0..500 {
-            let a0 = -0.6 + 1.2 * i as f64 / 500.0;
-            let (x0, z0) = (25.0 * a0.cos(), 25.0 * a0.sin());
-            let b0 = (0.3 * a0).asin();
-            for d in [1e-7, -4e-5, 3e-3, -0.015] {
-                // α: a nearby direction of a slightly different length.
-                let (x, z) = (25.1 * (a0 + d).cos(), 25.1 * (a0 + d).sin());
-                let a = atan2_near(z, x, z0, x0, z0.atan2(x0));
-                wa = wa.max((a - z.atan2(x)).abs() / f64::EPSILON);
-                // β = asin(y/r) with h = √(r² − y²).
-                let (r0, y0) = (30.0, 30.0 * (0.3 * a0));
-                let h0 = (r0 * r0 - y0 * y0).sqrt();
-                let (r, y) = (30.2, 30.2 * (0.3 * a0 + d));
-                let h = (r * r - y * y).sqrt();
-                let b = asin_ratio_near(y, h, r, y0, h0, r0, b0);
-                wb = wb.max((b - (y / r).asin()).abs() / f64::EPSILON);
-                // e^{Mα} of the stall blend (M = 50).
-                let (xe0, xe) = (50.0 * a0, 50.0 * a0 + d * 5.0);
-                we = we.max(ulps(exp_near(xe, xe0, xe0.exp()), xe.exp()));
-            }
+    fn persistent_anchors_follow_a_moving_argument_without_drift() {
+        // 200 000 calls moving by 1e-5 a call (far past each series' range,
+        // so the anchors are refreshed many times): every value within a
+        // few ulp of libm's.
+        let (mut sc, mut ex, mut asr) = (
+            SinCosAnchor::default(),
+            ExpAnchor::default(),
+            AsinRatioAnchor::default(),
+        );
+        let (mut ws, mut we, mut wb) = (0f64, 0f64, 0f64);
+        for k in 0..200_000 {
+            let x = -1.0 + 1e-5 * k as f64;
+            let (s, c) = sc.sin_cos(x);
+            ws = ws.max((s - x.sin()).abs().max((c - x.cos()).abs()) / f64::EPSILON);
+            let e = ex.exp(3.0 * x);
+            we = we.max(ulps(e, (3.0 * x).exp()));
+            // β = asin(y/r) for a vector of slowly changing length.
+            let (r, b) = (25.0 + x, 0.4 * x);
+            let (y, h) = (r * b.sin(), r * b.cos());
+            let bb = asr.asin_ratio(y, h, r);
+            wb = wb.max((bb - (y / r).asin()).abs() / f64::EPSILON);
         }
-        assert!(wa <= 2.0 && wb <= 2.0 && we <= 4.0, "{wa} {wb} {we}");
-        // Outside the series' range: libm.
-        assert_eq!(atan2_near(1.0, 1.0, 0.0, 1.0, 0.0), 1f64.atan2(1.0));
-        assert_eq!(exp_near(1.0, 0.5, 0.5f64.exp()), 1f64.exp());
+        assert!(ws <= 2.0 && we <= 4.0 && wb <= 2.0, "{ws} {we} {wb}");
     }
 
     #[test]

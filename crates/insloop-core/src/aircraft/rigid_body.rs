@@ -130,55 +130,46 @@ pub struct Aux {
     pub moment_b: V3,
 }
 
-/// The transcendental values of the first RK4 stage of a step, from which
-/// the later stages of the same step form theirs (`near.rs`): the arguments
-/// differ by a fraction of one step's motion.
-#[derive(Clone, Copy, Debug)]
-struct Anchor {
-    lat: f64,
-    sin_lat: f64,
-    cos_lat: f64,
-    /// Air-relative velocity, body axes, m/s.
-    v_air_b: V3,
-    /// √(u² + w²), m/s.
-    uw: f64,
-    air: AirData,
-    /// M α and e^{Mα} of the stall blend.
-    m_alpha: f64,
-    e_m_alpha: f64,
+/// The anchors of the derivative's transcendentals (`near.rs`): sin/cos of
+/// the latitude, α = atan2(w, u), β = asin(v/V) and the stall blend's e^{Mα}
+/// are their anchor's libm value plus a series in the (small) distance from
+/// it; an anchor is refreshed by libm when the argument has moved beyond its
+/// series' range. Carried from step to step by [`super::Aircraft`], so libm
+/// is called only every few seconds of flight (gusts: every few steps).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct StageAnchors {
+    lat: near::SinCosAnchor,
+    alpha: near::Atan2Anchor,
+    beta: near::AsinRatioAnchor,
+    stall: near::ExpAnchor,
 }
 
-impl Anchor {
-    /// Air data at `v` (body axes) near the anchor's: α and β by the
-    /// angle-addition series, √(u² + w²) without hypot (no overflow is
-    /// possible at aircraft speeds).
+impl StageAnchors {
+    /// Air data at the air-relative velocity `v` (body axes); √(u² + w²)
+    /// without hypot (no overflow is possible at aircraft speeds).
     #[inline(always)]
-    fn air_data(&self, v: &V3) -> (AirData, f64) {
+    fn air_data(&mut self, v: &V3) -> AirData {
         let va = v.norm();
         let uw = (v.x * v.x + v.z * v.z).sqrt();
-        let a0 = &self.v_air_b;
-        let alpha = near::atan2_near(v.z, v.x, a0.z, a0.x, self.air.alpha);
+        let alpha = self.alpha.atan2(v.z, v.x);
         let (sin_alpha, cos_alpha) = if uw > 0.0 {
             let inv = 1.0 / uw;
             (v.z * inv, v.x * inv)
         } else {
             (0.0, 1.0)
         };
-        let beta = if va > 1e-9 && self.air.va > 1e-9 {
-            near::asin_ratio_near(v.y, uw, va, a0.y, self.uw, self.air.va, self.air.beta)
-        } else if va > 1e-9 {
-            (v.y / va).clamp(-1.0, 1.0).asin()
+        let beta = if va > 1e-9 {
+            self.beta.asin_ratio(v.y, uw, va)
         } else {
             0.0
         };
-        let air = AirData {
+        AirData {
             va,
             alpha,
             beta,
             sin_alpha,
             cos_alpha,
-        };
-        (air, uw)
+        }
     }
 }
 
@@ -189,7 +180,7 @@ pub struct RigidBody {
     pub earth: Earth,
     pub lever_arm_b: V3,
     /// Every RK4 stage with libm's transcendentals (the reference path of the
-    /// fidelity tests); off: stages 2–4 from stage 1's (`near.rs`).
+    /// fidelity tests); off: from the anchors ([`StageAnchors`]).
     pub libm_every_stage: bool,
     mass: f64,
     j: M3,
@@ -260,24 +251,23 @@ impl RigidBody {
     /// State derivative and auxiliary outputs.
     #[inline]
     pub fn derivative(&self, s: &RigidBodyState, u: &StepInput) -> (RigidBodyState, V3, V3, Aux) {
-        let (ds, w, f, aux, _) = self.eval(s, u, None);
-        (ds, w, f, aux)
+        self.eval(s, u, None)
     }
 
-    /// The derivative with libm's transcendentals (`near` = None; the anchor
-    /// of this evaluation is returned) or with those formed from an anchor
-    /// (the later RK4 stages of a step).
+    /// The derivative with libm's transcendentals (`anchors` = None) or with
+    /// those formed from the anchors.
     #[inline(always)]
     fn eval(
         &self,
         s: &RigidBodyState,
         u: &StepInput,
-        near: Option<&Anchor>,
-    ) -> (RigidBodyState, V3, V3, Aux, Anchor) {
+        anchors: Option<&mut StageAnchors>,
+    ) -> (RigidBodyState, V3, V3, Aux) {
         let c_nb = dcm_from_q(&s.q_nb);
         let c_bn = c_nb.transpose();
-        let (sl, cl) = match near {
-            Some(a) => near::sin_cos_near(s.lat, a.lat, a.sin_lat, a.cos_lat),
+        let mut anchors = anchors;
+        let (sl, cl) = match anchors.as_deref_mut() {
+            Some(a) => a.lat.sin_cos(s.lat),
             None => s.lat.sin_cos(),
         };
         let (rho1, rho2) = self.earth.radii_sin(sl);
@@ -293,13 +283,13 @@ impl RigidBody {
         let omega_nb_b = s.omega_ib_b - c_bn * (w_ie + w_en);
 
         let v_air_b = c_bn * (s.v_n - u.wind_n);
-        let (air, uw) = match near {
+        let air = match anchors.as_deref_mut() {
             Some(a) => a.air_data(&v_air_b),
-            None => AirData::from_body_uw(&v_air_b),
+            None => AirData::from_body(&v_air_b),
         };
         let m_alpha = self.aero.blend_m() * air.alpha;
-        let e_m_alpha = match near {
-            Some(a) => near::exp_near(m_alpha, a.m_alpha, a.e_m_alpha),
+        let e_m_alpha = match anchors {
+            Some(a) => a.stall.exp(m_alpha),
             None => m_alpha.exp(),
         };
         let rates_air = omega_nb_b - u.gust_rate_b;
@@ -344,31 +334,22 @@ impl RigidBody {
             prop,
             moment_b,
         };
-        let anchor = Anchor {
-            lat: s.lat,
-            sin_lat: sl,
-            cos_lat: cl,
-            v_air_b,
-            uw,
-            air,
-            m_alpha,
-            e_m_alpha,
-        };
-        (ds, w, f_imu_b, aux, anchor)
+        (ds, w, f_imu_b, aux)
     }
 
     #[inline(always)]
-    fn f(&self, x: &X, u: &StepInput, near: Option<&Anchor>) -> (X, Anchor) {
+    fn f(&self, x: &X, u: &StepInput, anchors: Option<&mut StageAnchors>) -> X {
         let s = Self::unpack(x);
-        let (ds, w, f, _, anchor) = self.eval(&s, u, near);
+        let (ds, w, f, _) = self.eval(&s, u, anchors);
         let mut dx = Self::pack(&ds);
         dx.fixed_rows_mut::<3>(DTH).copy_from(&w);
         dx.fixed_rows_mut::<3>(DV).copy_from(&f);
-        (dx, anchor)
+        dx
     }
 
     /// Advance `s` by `dt` with `substeps` classical RK4 substeps; returns the new
-    /// state and the IMU increments (Δθ_b, Δv_b) over the whole step.
+    /// state and the IMU increments (Δθ_b, Δv_b) over the whole step. The
+    /// transcendentals come from fresh anchors (see [`RigidBody::step_anchored`]).
     #[inline]
     pub fn step(
         &self,
@@ -377,15 +358,28 @@ impl RigidBody {
         dt: f64,
         substeps: u32,
     ) -> (RigidBodyState, V3, V3) {
+        self.step_anchored(s, u, dt, substeps, &mut StageAnchors::default())
+    }
+
+    /// [`RigidBody::step`] with the anchors of the transcendentals carried by
+    /// the caller from step to step (unless `libm_every_stage`).
+    #[inline]
+    pub fn step_anchored(
+        &self,
+        s: &RigidBodyState,
+        u: &StepInput,
+        dt: f64,
+        substeps: u32,
+        anchors: &mut StageAnchors,
+    ) -> (RigidBodyState, V3, V3) {
         let mut x = Self::pack(s);
         let h = dt / f64::from(substeps.max(1));
+        let mut a = (!self.libm_every_stage).then_some(anchors);
         for _ in 0..substeps.max(1) {
-            // Stage 1 with libm; stages 2–4 from its transcendentals.
-            let (k1, a) = self.f(&x, u, None);
-            let a = (!self.libm_every_stage).then_some(&a);
-            let (k2, _) = self.f(&(x + k1 * (0.5 * h)), u, a);
-            let (k3, _) = self.f(&(x + k2 * (0.5 * h)), u, a);
-            let (k4, _) = self.f(&(x + k3 * h), u, a);
+            let k1 = self.f(&x, u, a.as_deref_mut());
+            let k2 = self.f(&(x + k1 * (0.5 * h)), u, a.as_deref_mut());
+            let k3 = self.f(&(x + k2 * (0.5 * h)), u, a.as_deref_mut());
+            let k4 = self.f(&(x + k3 * h), u, a.as_deref_mut());
             x += (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
             // Keep the quaternion on the unit sphere (the RK4 drift is O(h⁵)).
             let qn = x.fixed_rows::<4>(Q).norm();
