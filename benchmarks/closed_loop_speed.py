@@ -28,14 +28,18 @@ def main() -> None:
             {"duration_s": 60.0 * minutes, "flight": {"turbulence": {"severity": "moderate"}}}
         )
         steps = int(60 * minutes * sc.resolved["rates"]["imu_hz"])
-        best = float("inf")
+        best = cpu = float("inf")
         for _ in range(3):
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             res = insloop.run(sc)
             best = min(best, time.perf_counter() - t)
+            cpu = min(cpu, time.process_time() - c)
         mb = res.dataset.nbytes / 1e6
+        # CPU time as well as wall time: on a shared machine the wall time
+        # includes other processes' turns; the per-core goal is per CPU-s.
         print(
             f"{minutes:>3} min: {best:6.3f} s  {steps / best / 1e6:5.2f} M steps/s  "
+            f"({steps / cpu / 1e6:5.2f} M steps per CPU-s)  "
             f"status {res.status}  output {res.dataset.sizes['t_s']} rows ({mb:.1f} MB)"
         )
 
