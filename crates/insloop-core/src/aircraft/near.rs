@@ -25,13 +25,10 @@ const EXP_MAX: f64 = 0.1;
 
 /// (sin x, cos x) from (sin x0, cos x0):
 /// sin(x0 + d) = s0 + (c0 sin d − s0 (1 − cos d)),
-/// cos(x0 + d) = c0 − (s0 sin d + c0 (1 − cos d)).
+/// cos(x0 + d) = c0 − (s0 sin d + c0 (1 − cos d)), for |d| ≤ `SIN_COS_MAX`.
 #[inline]
 fn sin_cos_near(x: f64, x0: f64, s0: f64, c0: f64) -> (f64, f64) {
     let d = x - x0;
-    if !(d.abs() <= SIN_COS_MAX) {
-        return x.sin_cos();
-    }
     let d2 = d * d;
     // sin d = d (1 − d²/6 (1 − d²/20 (1 − d²/42))),
     // 1 − cos d = d²/2 (1 − d²/12 (1 − d²/30 (1 − d²/56))).
@@ -196,13 +193,10 @@ impl Atan2Anchor {
     }
 }
 
-/// e^{x} from e0 = e^{x0}: e^{x0} · e^{x − x0}.
+/// e^{x} from e0 = e^{x0}: e^{x0} · e^{x − x0}, for |x − x0| ≤ `EXP_MAX`.
 #[inline]
 fn exp_near(x: f64, x0: f64, e0: f64) -> f64 {
     let y = x - x0;
-    if !(y.abs() <= EXP_MAX) || !e0.is_finite() || e0 == 0.0 {
-        return x.exp();
-    }
     // e^y = Σ y^k/k!, k ≤ 10, by Estrin's scheme (pairs, then powers
     // y², y⁴, y⁸): a short dependency chain instead of ten nested steps.
     const C: [f64; 11] = [
@@ -254,11 +248,6 @@ mod tests {
             }
         }
         assert!(worst <= 2.0, "{worst} eps");
-        // Far from the reference: libm itself.
-        assert_eq!(
-            sin_cos_near(1.0, 0.5, 0.5f64.sin(), 0.5f64.cos()),
-            1f64.sin_cos()
-        );
     }
 
     #[test]
