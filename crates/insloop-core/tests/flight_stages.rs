@@ -1,9 +1,11 @@
-//! Fidelity of the RK4 stages' transcendentals (aircraft/near.rs): stages 2–4
-//! of a step take sin/cos of the latitude, α, β and the stall blend's e^{Mα}
-//! from stage 1's by angle-addition series instead of libm. Over a 1 h flight
-//! in moderate turbulence the SINS closure (ideal increments from the truth)
-//! and the Schuler response to an initial velocity error must change by less
-//! than 1 % of their own size against the all-libm reference path.
+//! Fidelity of the derivative's transcendentals (aircraft/near.rs): the RK4
+//! stages take sin/cos of the latitude, α, β and the stall blend's e^{Mα} from
+//! anchors (a libm value plus an angle-addition series, the anchor carried
+//! from step to step) instead of calling libm. Over a 1 h flight in moderate
+//! turbulence the SINS closure (ideal increments from the truth) and the
+//! Schuler response to an initial velocity error must change by less than
+//! 1 % of their own size against the all-libm reference path
+//! (`RigidBody::libm_every_stage`).
 
 use insloop_core::control::Waypoint;
 use insloop_core::environment::Severity;
