@@ -13,7 +13,7 @@
 use crate::aircraft::{
     trim, Actuators, Aircraft, Airframe, Controls, StepInput, Trim, TrimCondition, TruthSample,
 };
-use crate::attitude::V3;
+use crate::attitude::{M3, V3};
 use crate::control::{
     Autopilot, AutopilotCommand, AutopilotConfig, Guidance, MissionConfig, NavInput,
 };
@@ -244,6 +244,9 @@ pub struct Flight {
     va_min: f64,
     sin_cos_alpha_stall: (f64, f64),
     sin_pitch_max: f64,
+    /// C_nb of the state with attitude quaternion `.0` (the end of the last
+    /// step, formed by the termination check and read until the next step).
+    c_nb_of: (nalgebra::Vector4<f64>, M3),
 }
 
 impl Flight {
@@ -369,11 +372,23 @@ impl Flight {
             va_min: 0.5 * i.airspeed_m_s,
             sin_cos_alpha_stall: airframe.longitudinal.stall_alpha0_rad.sin_cos(),
             sin_pitch_max: 75f64.to_radians().sin(),
+            c_nb_of: (state.q_nb, state.c_nb()),
         })
     }
 
     pub fn t_s(&self) -> f64 {
         self.aircraft.t_s
+    }
+
+    /// C_nb of the current truth state (formed once a step).
+    #[inline]
+    pub fn c_nb(&self) -> M3 {
+        let s = &self.aircraft.state;
+        if self.c_nb_of.0 == s.q_nb {
+            self.c_nb_of.1
+        } else {
+            s.c_nb()
+        }
     }
 
     /// Navigation input built from the truth (truth navigation) with the
@@ -387,7 +402,7 @@ impl Flight {
                 lon: s.lon,
                 alt_m: s.alt_m,
                 v_n: s.v_n,
-                c_nb: s.c_nb(),
+                c_nb: self.c_nb(),
             },
             omega_b: s.omega_ib_b,
             airspeed_m_s,
@@ -423,8 +438,8 @@ impl Flight {
         }
         let u_cmd = self.last_u_cmd;
         let controls = self.actuators.step(&u_cmd);
+        let c_nb = self.c_nb();
         let s = &self.aircraft.state;
-        let c_nb = s.c_nb();
         // |v_n − w_n| is the airspeed (a rotation keeps the norm).
         let va = (s.v_n - self.last_env.wind_n).norm();
         let t = self.aircraft.t_s;
@@ -462,6 +477,7 @@ impl Flight {
             return;
         }
         let c = s.c_nb();
+        self.c_nb_of = (s.q_nb, c);
         // Row 2 of c_nb is the Up components of the body axes: body x up =
         // sin θ; body z (down) pointing up means inverted.
         let v_air_b = c.transpose() * (s.v_n - self.last_env.wind_n);

@@ -240,7 +240,7 @@ impl Sim {
                 lon: s.lon,
                 alt_m: s.alt_m,
                 v_n: s.v_n,
-                c_nb: s.c_nb(),
+                c_nb: self.flight.c_nb(),
             },
             omega_ib_b: s.omega_ib_b,
             airspeed_m_s: self.flight.true_airspeed_m_s(),
@@ -305,7 +305,7 @@ impl Sim {
             lon: s.lon,
             alt_m: s.alt_m,
             v_n: s.v_n,
-            c_nb: s.c_nb(),
+            c_nb: self.flight.c_nb(),
         };
         // |C_bn (v_n − w_n)|: the airspeed of the air data, same expression.
         let airspeed_m_s = (truth.c_nb.transpose() * (s.v_n - wind_n)).norm();
@@ -442,8 +442,11 @@ fn push_values(out: &mut RunOutput, t_s: f64, (row, f): &FullRow) {
     match f {
         None => out.push(t_s, &row.values()),
         Some(f) => {
-            let mut v = row.values().to_vec();
-            v.extend_from_slice(f);
+            // On the stack: no allocation per row.
+            const N: usize = channels::CHANNELS.len();
+            let mut v = [0.0; N + std::mem::size_of::<FilterValues>() / 8];
+            v[..N].copy_from_slice(&row.values());
+            v[N..].copy_from_slice(f);
             out.push(t_s, &v);
         }
     }
