@@ -73,7 +73,12 @@ pub fn stall_sigma(alpha: f64, m: f64, alpha0: f64) -> f64 {
 /// E = e^{Mα} — one exponential per call.
 #[inline]
 fn stall_sigma_k(alpha: f64, m: f64, k0: f64) -> f64 {
-    let e = (m * alpha).exp();
+    stall_sigma_e((m * alpha).exp(), k0)
+}
+
+/// σ from e = e^{Mα} and k0 = e^{Mα0}.
+#[inline]
+fn stall_sigma_e(e: f64, k0: f64) -> f64 {
     let e1 = k0 / e;
     let e2 = k0 * e;
     if !e1.is_finite() || !e2.is_finite() || e == 0.0 {
@@ -99,8 +104,15 @@ pub fn lift_coefficient(af: &Airframe, alpha: f64) -> f64 {
 /// Same, with sin α, cos α and e^{Mα0} supplied by the caller.
 #[inline]
 fn lift_coefficient_sc(af: &Airframe, alpha: f64, sa: f64, ca: f64, k0: f64) -> f64 {
+    let e = (af.longitudinal.stall_blend_m * alpha).exp();
+    lift_coefficient_e(af, alpha, sa, ca, e, k0)
+}
+
+/// C_L with e = e^{Mα} given (see [`Aerodynamics::forces_moments_e`]).
+#[inline]
+fn lift_coefficient_e(af: &Airframe, alpha: f64, sa: f64, ca: f64, e: f64, k0: f64) -> f64 {
     let lo = &af.longitudinal;
-    let s = stall_sigma_k(alpha, lo.stall_blend_m, k0);
+    let s = stall_sigma_e(e, k0);
     (1.0 - s) * (lo.c_l_0 + lo.c_l_alpha * alpha) + s * 2.0 * alpha.signum() * sa * sa * ca
 }
 
@@ -120,19 +132,56 @@ pub struct Aerodynamics {
     pub airframe: Airframe,
     /// e^{M α0} of the stall blend.
     k0: f64,
+    /// 1/(π e AR) of the drag polar.
+    k_ind: f64,
 }
 
 impl Aerodynamics {
     pub fn new(airframe: Airframe) -> Self {
         let lo = &airframe.longitudinal;
         let k0 = (lo.stall_blend_m * lo.stall_alpha0_rad).exp();
-        Self { airframe, k0 }
+        let k_ind = induced_drag_factor(&airframe);
+        Self {
+            airframe,
+            k0,
+            k_ind,
+        }
     }
 
     /// Aerodynamic force (N) and moment (N·m) in body axes.
     #[inline]
     pub fn forces_moments(&self, rho: f64, air: &AirData, rates_b: &V3, u: &Controls) -> (V3, V3) {
-        forces_moments_k(&self.airframe, self.k0, rho, air, rates_b, u)
+        let e = (self.airframe.longitudinal.stall_blend_m * air.alpha).exp();
+        forces_moments_k(&self.airframe, self.k0, self.k_ind, e, rho, air, rates_b, u)
+    }
+
+    /// [`Aerodynamics::forces_moments`] with the stall blend's e^{Mα}
+    /// (M = `stall_blend_m`) given, for a caller that has it already.
+    #[inline]
+    pub fn forces_moments_e(
+        &self,
+        rho: f64,
+        air: &AirData,
+        e_m_alpha: f64,
+        rates_b: &V3,
+        u: &Controls,
+    ) -> (V3, V3) {
+        forces_moments_k(
+            &self.airframe,
+            self.k0,
+            self.k_ind,
+            e_m_alpha,
+            rho,
+            air,
+            rates_b,
+            u,
+        )
+    }
+
+    /// The stall blend's steepness M, 1/rad.
+    #[inline]
+    pub fn blend_m(&self) -> f64 {
+        self.airframe.longitudinal.stall_blend_m
     }
 }
 
@@ -147,13 +196,24 @@ pub fn forces_moments(
 ) -> (V3, V3) {
     let lo = &af.longitudinal;
     let k0 = (lo.stall_blend_m * lo.stall_alpha0_rad).exp();
-    forces_moments_k(af, k0, rho, air, rates_b, u)
+    let e = (lo.stall_blend_m * air.alpha).exp();
+    forces_moments_k(af, k0, induced_drag_factor(af), e, rho, air, rates_b, u)
+}
+
+/// 1/(π e AR), AR = b²/S (B&M eq. 4.11).
+fn induced_drag_factor(af: &Airframe) -> f64 {
+    let g = &af.geometry;
+    let ar = g.wingspan_m * g.wingspan_m / g.wing_area_m2;
+    1.0 / (std::f64::consts::PI * g.oswald * ar)
 }
 
 #[inline]
+#[allow(clippy::too_many_arguments)]
 fn forces_moments_k(
     af: &Airframe,
     k0: f64,
+    k_ind: f64,
+    e_m_alpha: f64,
     rho: f64,
     air: &AirData,
     rates_b: &V3,
@@ -166,17 +226,22 @@ fn forces_moments_k(
     let lo = &af.longitudinal;
     let la = &af.lateral;
     let (p, q, r) = (rates_b.x, rates_b.y, rates_b.z);
-    let qn = c * q / (2.0 * va);
-    let pn = b * p / (2.0 * va);
-    let rn = b * r / (2.0 * va);
+    // One division for the three non-dimensional rates.
+    let half_inv_va = 0.5 / va;
+    let qn = c * q * half_inv_va;
+    let pn = b * p * half_inv_va;
+    let rn = b * r * half_inv_va;
     let alpha = air.alpha;
     let beta = air.beta;
     let (sa, ca) = (air.sin_alpha, air.cos_alpha);
     let lift = qbar_s
-        * (lift_coefficient_sc(af, alpha, sa, ca, k0)
+        * (lift_coefficient_e(af, alpha, sa, ca, e_m_alpha, k0)
             + lo.c_l_q * qn
             + lo.c_l_delta_e * u.elevator);
-    let drag = qbar_s * (drag_coefficient(af, alpha) + lo.c_d_q * qn + lo.c_d_delta_e * u.elevator);
+    // The drag polar (`drag_coefficient`) with 1/(π e AR) precomputed.
+    let cl_lin = lo.c_l_0 + lo.c_l_alpha * alpha;
+    let cd = lo.c_d_p + cl_lin * cl_lin * k_ind;
+    let drag = qbar_s * (cd + lo.c_d_q * qn + lo.c_d_delta_e * u.elevator);
     let fx = -drag * ca + lift * sa;
     let fz = -drag * sa - lift * ca;
     let fy = qbar_s

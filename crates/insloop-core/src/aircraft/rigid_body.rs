@@ -20,6 +20,7 @@
 
 use super::aerodynamics::{Aerodynamics, AirData, Controls};
 use super::airframe::Airframe;
+use super::near;
 use super::propulsion::{PropOutput, Propeller};
 use crate::attitude::{orthonormalise, M3, V3};
 use crate::earth::Earth;
@@ -129,12 +130,58 @@ pub struct Aux {
     pub moment_b: V3,
 }
 
+/// The anchors of the derivative's transcendentals (`near.rs`): sin/cos of
+/// the latitude, α = atan2(w, u), β = asin(v/V) and the stall blend's e^{Mα}
+/// are their anchor's libm value plus a series in the (small) distance from
+/// it; an anchor is refreshed by libm when the argument has moved beyond its
+/// series' range. Carried from step to step by [`super::Aircraft`], so libm
+/// is called only every few seconds of flight (gusts: every few steps).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct StageAnchors {
+    lat: near::SinCosAnchor,
+    alpha: near::Atan2Anchor,
+    beta: near::AsinRatioAnchor,
+    stall: near::ExpAnchor,
+}
+
+impl StageAnchors {
+    /// Air data at the air-relative velocity `v` (body axes); √(u² + w²)
+    /// without hypot (no overflow is possible at aircraft speeds).
+    #[inline(always)]
+    fn air_data(&mut self, v: &V3) -> AirData {
+        let va = v.norm();
+        let uw = (v.x * v.x + v.z * v.z).sqrt();
+        let alpha = self.alpha.atan2(v.z, v.x);
+        let (sin_alpha, cos_alpha) = if uw > 0.0 {
+            let inv = 1.0 / uw;
+            (v.z * inv, v.x * inv)
+        } else {
+            (0.0, 1.0)
+        };
+        let beta = if va > 1e-9 {
+            self.beta.asin_ratio(v.y, uw, va)
+        } else {
+            0.0
+        };
+        AirData {
+            va,
+            alpha,
+            beta,
+            sin_alpha,
+            cos_alpha,
+        }
+    }
+}
+
 /// Mass properties and models derived once from an airframe.
 #[derive(Clone, Debug)]
 pub struct RigidBody {
     pub airframe: Airframe,
     pub earth: Earth,
     pub lever_arm_b: V3,
+    /// Every RK4 stage with libm's transcendentals (the reference path of the
+    /// fidelity tests); off: from the anchors ([`StageAnchors`]).
+    pub libm_every_stage: bool,
     mass: f64,
     j: M3,
     j_inv: M3,
@@ -166,6 +213,7 @@ impl RigidBody {
             airframe,
             earth,
             lever_arm_b,
+            libm_every_stage: false,
             j,
             j_inv,
         }
@@ -203,22 +251,51 @@ impl RigidBody {
     /// State derivative and auxiliary outputs.
     #[inline]
     pub fn derivative(&self, s: &RigidBodyState, u: &StepInput) -> (RigidBodyState, V3, V3, Aux) {
+        self.eval(s, u, None)
+    }
+
+    /// The derivative with libm's transcendentals (`anchors` = None) or with
+    /// those formed from the anchors.
+    #[inline(always)]
+    fn eval(
+        &self,
+        s: &RigidBodyState,
+        u: &StepInput,
+        anchors: Option<&mut StageAnchors>,
+    ) -> (RigidBodyState, V3, V3, Aux) {
         let c_nb = dcm_from_q(&s.q_nb);
         let c_bn = c_nb.transpose();
-        let (sl, cl) = s.lat.sin_cos();
+        let mut anchors = anchors;
+        let (sl, cl) = match anchors.as_deref_mut() {
+            Some(a) => a.lat.sin_cos(s.lat),
+            None => s.lat.sin_cos(),
+        };
         let (rho1, rho2) = self.earth.radii_sin(sl);
         let rm = rho1 + s.alt_m;
         let rn = rho2 + s.alt_m;
         let u_ie = self.earth.omega_ie;
         let w_ie = V3::new(0.0, u_ie * cl, u_ie * sl);
-        let w_en = V3::new(-s.v_n.y / rm, s.v_n.x / rn, s.v_n.x * sl / (rn * cl));
+        // φ̇ = v_N/(ρ1 + h), λ̇ = v_E/((ρ2 + h) cos φ); ω_en = (−φ̇, λ̇ cos φ, λ̇ sin φ).
+        let lat_dot = s.v_n.y / rm;
+        let v_e_rn = s.v_n.x / rn;
+        let lon_dot = v_e_rn / cl;
+        let w_en = V3::new(-lat_dot, v_e_rn, lon_dot * sl);
         let omega_nb_b = s.omega_ib_b - c_bn * (w_ie + w_en);
 
-        let air = AirData::from_body(&(c_bn * (s.v_n - u.wind_n)));
+        let v_air_b = c_bn * (s.v_n - u.wind_n);
+        let air = match anchors.as_deref_mut() {
+            Some(a) => a.air_data(&v_air_b),
+            None => AirData::from_body(&v_air_b),
+        };
+        let m_alpha = self.aero.blend_m() * air.alpha;
+        let e_m_alpha = match anchors {
+            Some(a) => a.stall.exp(m_alpha),
+            None => m_alpha.exp(),
+        };
         let rates_air = omega_nb_b - u.gust_rate_b;
         let (f_aero, m_aero) =
             self.aero
-                .forces_moments(u.density_kg_m3, &air, &rates_air, &u.controls);
+                .forces_moments_e(u.density_kg_m3, &air, e_m_alpha, &rates_air, &u.controls);
         let prop = self.prop.eval(u.density_kg_m3, air.va, u.controls.throttle);
         let f_cm_b = (f_aero + V3::new(prop.thrust_n, 0.0, 0.0)) / self.mass;
         let moment_b = m_aero - V3::new(prop.torque_n_m, 0.0, 0.0);
@@ -240,8 +317,8 @@ impl RigidBody {
                 q[0] * o.z + q[1] * o.y - q[2] * o.x,
             );
         let ds = RigidBodyState {
-            lat: s.v_n.y / rm,
-            lon: s.v_n.x / (rn * cl),
+            lat: lat_dot,
+            lon: lon_dot,
             alt_m: s.v_n.z,
             v_n: a_n,
             q_nb: q_dot,
@@ -260,10 +337,10 @@ impl RigidBody {
         (ds, w, f_imu_b, aux)
     }
 
-    #[inline]
-    fn f(&self, x: &X, u: &StepInput) -> X {
+    #[inline(always)]
+    fn f(&self, x: &X, u: &StepInput, anchors: Option<&mut StageAnchors>) -> X {
         let s = Self::unpack(x);
-        let (ds, w, f, _) = self.derivative(&s, u);
+        let (ds, w, f, _) = self.eval(&s, u, anchors);
         let mut dx = Self::pack(&ds);
         dx.fixed_rows_mut::<3>(DTH).copy_from(&w);
         dx.fixed_rows_mut::<3>(DV).copy_from(&f);
@@ -271,7 +348,8 @@ impl RigidBody {
     }
 
     /// Advance `s` by `dt` with `substeps` classical RK4 substeps; returns the new
-    /// state and the IMU increments (Δθ_b, Δv_b) over the whole step.
+    /// state and the IMU increments (Δθ_b, Δv_b) over the whole step. The
+    /// transcendentals come from fresh anchors (see [`RigidBody::step_anchored`]).
     #[inline]
     pub fn step(
         &self,
@@ -280,17 +358,32 @@ impl RigidBody {
         dt: f64,
         substeps: u32,
     ) -> (RigidBodyState, V3, V3) {
+        self.step_anchored(s, u, dt, substeps, &mut StageAnchors::default())
+    }
+
+    /// [`RigidBody::step`] with the anchors of the transcendentals carried by
+    /// the caller from step to step (unless `libm_every_stage`).
+    #[inline]
+    pub fn step_anchored(
+        &self,
+        s: &RigidBodyState,
+        u: &StepInput,
+        dt: f64,
+        substeps: u32,
+        anchors: &mut StageAnchors,
+    ) -> (RigidBodyState, V3, V3) {
         let mut x = Self::pack(s);
         let h = dt / f64::from(substeps.max(1));
+        let mut a = (!self.libm_every_stage).then_some(anchors);
         for _ in 0..substeps.max(1) {
-            let k1 = self.f(&x, u);
-            let k2 = self.f(&(x + k1 * (0.5 * h)), u);
-            let k3 = self.f(&(x + k2 * (0.5 * h)), u);
-            let k4 = self.f(&(x + k3 * h), u);
+            let k1 = self.f(&x, u, a.as_deref_mut());
+            let k2 = self.f(&(x + k1 * (0.5 * h)), u, a.as_deref_mut());
+            let k3 = self.f(&(x + k2 * (0.5 * h)), u, a.as_deref_mut());
+            let k4 = self.f(&(x + k3 * h), u, a.as_deref_mut());
             x += (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
             // Keep the quaternion on the unit sphere (the RK4 drift is O(h⁵)).
             let qn = x.fixed_rows::<4>(Q).norm();
-            x.fixed_rows_mut::<4>(Q).unscale_mut(qn);
+            x.fixed_rows_mut::<4>(Q).scale_mut(1.0 / qn);
         }
         (
             Self::unpack(&x),
