@@ -24,6 +24,7 @@ pub mod interrupt;
 pub mod montecarlo;
 pub mod nav;
 pub mod navigator;
+pub mod near;
 pub mod replay;
 pub mod rng;
 pub mod scenario;

@@ -1,4 +1,4 @@
-//! Fidelity of the derivative's transcendentals (aircraft/near.rs): the RK4
+//! Fidelity of the derivative's transcendentals (near.rs): the RK4
 //! stages take sin/cos of the latitude, α, β and the stall blend's e^{Mα} from
 //! anchors (a libm value plus an angle-addition series, the anchor carried
 //! from step to step) instead of calling libm. Over a 1 h flight in moderate

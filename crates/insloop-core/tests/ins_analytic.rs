@@ -54,7 +54,7 @@ fn run(
 }
 
 /// [`run`] with sin φ, cos φ from libm at every step (`exact_trig`) or
-/// carried between steps (the default, `ins::LatTrig`).
+/// carried between steps (the default, `ins::lat_sin_cos`, anchored in `near::SinCosAnchor`).
 fn run_trig(
     alg: Algorithm,
     vertical: VerticalChannel,
@@ -198,7 +198,7 @@ fn val_vertical_channel_divergence() {
     }
 }
 
-/// sin φ, cos φ carried between steps (`ins::LatTrig`) against libm at every
+/// sin φ, cos φ carried between steps (`ins::lat_sin_cos`, anchored in `near::SinCosAnchor`) against libm at every
 /// step: the Schuler response to a north accelerometer bias and the ramp from
 /// an east gyro drift (the two tests above) move by less than 1 % of their
 /// error against the analytic formulas, at every second of the run.

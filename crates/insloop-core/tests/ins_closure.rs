@@ -95,7 +95,7 @@ fn val_closure_manoeuvring_30min() {
     assert!(ratio >= 4.0 * 0.95, "order-2 ratio {ratio}");
 }
 
-/// sin φ, cos φ carried between steps (`ins::LatTrig`) against libm at every
+/// sin φ, cos φ carried between steps (`ins::lat_sin_cos`, anchored in `near::SinCosAnchor`) against libm at every
 /// step: the closure errors of both algorithms change by less than 1 % of
 /// the error itself, at every sample (the carried values differ from libm's
 /// by rounding only, so the difference is far smaller still).

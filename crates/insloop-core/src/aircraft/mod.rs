@@ -8,7 +8,6 @@
 pub mod actuators;
 pub mod aerodynamics;
 pub mod airframe;
-pub(crate) mod near;
 pub mod propulsion;
 pub mod rigid_body;
 pub mod trim;

@@ -20,10 +20,10 @@
 
 use super::aerodynamics::{Aerodynamics, AirData, Controls};
 use super::airframe::Airframe;
-use super::near;
 use super::propulsion::{PropOutput, Propeller};
 use crate::attitude::{orthonormalise, M3, V3};
 use crate::earth::Earth;
+use crate::near;
 use nalgebra::{SVector, UnitQuaternion, Vector4};
 
 const N: usize = 19;

@@ -28,11 +28,11 @@
 
 use super::NavInput;
 use crate::aircraft::aerodynamics::{drag_coefficient, Controls};
-use crate::aircraft::near::Atan2Anchor;
 use crate::aircraft::propulsion::Propeller;
 use crate::aircraft::{Airframe, Trim};
 use crate::earth::wrap_pi;
 use crate::error::{Error, Result};
+use crate::near::Atan2Anchor;
 use serde::{Deserialize, Serialize};
 
 /// Autopilot design parameters (scenario key `autopilot`).
@@ -182,7 +182,7 @@ pub struct Autopilot {
     r_lp: f64,
     washout_gain: f64,
     started: bool,
-    /// Anchors of the roll and course atan2 (`aircraft::near`).
+    /// Anchors of the roll and course atan2 (`crate::near`).
     roll_atan2: Atan2Anchor,
     course_atan2: Atan2Anchor,
     /// Last commanded roll and pitch (for logging and tests), rad.

@@ -16,10 +16,10 @@
 //! with the ellipsoid radii at the origin.
 
 use super::AutopilotCommand;
-use crate::aircraft::near::Atan2Anchor;
 use crate::earth::{wrap_pi, Earth};
 use crate::error::{Error, Result};
 use crate::nav::NavState;
+use crate::near::Atan2Anchor;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -204,7 +204,7 @@ pub struct Guidance {
     /// Signed cross-track error of the current leg (right of the path > 0), m;
     /// radial error d − R in orbit.
     pub cross_track_m: f64,
-    /// Anchor of the path-following atan (`aircraft::near`).
+    /// Anchor of the path-following atan (`crate::near`).
     path_atan: Atan2Anchor,
 }
 

@@ -13,9 +13,10 @@
 //! extrapolated from the two previous epochs (x_mid = 1.5 x_{k−1} − 0.5 x_{k−2}),
 //! which is second-order accurate and costs one evaluation per step.
 
-use super::{LatTrig, NavState};
+use super::{lat_sin_cos, NavState};
 use crate::attitude::{dcm_from_rotvec, skew, M3, V3};
 use crate::earth::Earth;
+use crate::near::SinCosAnchor;
 
 #[derive(Clone, Copy, Debug)]
 pub struct IncrementMemory {
@@ -25,7 +26,7 @@ pub struct IncrementMemory {
     alt_prev: f64,
     v_prev: V3,
     /// sin, cos of the last mid-interval latitude.
-    trig: LatTrig,
+    trig: SinCosAnchor,
 }
 
 impl IncrementMemory {
@@ -36,13 +37,13 @@ impl IncrementMemory {
             lat_prev: init.lat,
             alt_prev: init.alt_m,
             v_prev: init.v_n,
-            trig: LatTrig::new(init.lat),
+            trig: SinCosAnchor::default(),
         }
     }
 }
 
 /// `m`: the memory of the previous interval, and whether sin φ, cos φ are
-/// computed afresh at each step instead of carried ([`LatTrig`]).
+/// computed by libm at each step instead of from the anchor ([`lat_sin_cos`]).
 #[inline]
 pub fn step(
     earth: &Earth,
@@ -59,7 +60,7 @@ pub fn step(
     let lat_m = 1.5 * lat0 - 0.5 * m.lat_prev;
     let alt_m = 1.5 * alt0 - 0.5 * m.alt_prev;
     let v_m = 1.5 * v0 - 0.5 * m.v_prev;
-    let (sl, cl) = m.trig.at(lat_m, exact_trig);
+    let (sl, cl) = lat_sin_cos(&mut m.trig, lat_m, exact_trig);
     let r = earth.rates_sin_cos(sl, cl, alt_m, &v_m);
     let (rho1, rho2, w_ie, w_en) = (r.rho1, r.rho2, r.w_ie, r.w_en);
     let zeta = (w_ie + w_en) * dt;

@@ -21,6 +21,7 @@ use crate::attitude::{orthonormalise, M3, V3};
 use crate::earth::Earth;
 use crate::error::{Error, Result};
 use crate::nav::NavState;
+use crate::near::SinCosAnchor;
 use serde::{Deserialize, Serialize};
 
 /// Mechanisation algorithm.
@@ -101,74 +102,30 @@ pub struct VerticalRef {
     pub v_up_m_s: f64,
 }
 
-/// sin φ and cos φ carried from one evaluation to the next by the
-/// angle-addition formulas, sin(φ+δ) = sin φ cos δ + cos φ sin δ and
-/// cos(φ+δ) = cos φ cos δ − sin φ sin δ with sin δ ≈ δ, cos δ ≈ 1 − δ²/2.
-/// A step moves the latitude by |δ| ≈ 1e-7 rad (50 m/s over 10 ms); for
-/// |δ| ≤ [`LatTrig::MAX_STEP`] the dropped terms (δ³/6 ≤ 2e-19, δ⁴/24) are
-/// below half an ulp of sin and cos, so the carried values differ from
-/// `sin_cos` only by rounding (≤ 1 ulp per evaluation), which a fresh
-/// `sin_cos` every [`LatTrig::REANCHOR`] evaluations (and on any larger jump,
-/// such as a filter correction) keeps within a few ulp. That replaces two
-/// libm calls (≈ 150 instructions) by six flops at most steps. Fidelity:
-/// `val_closure_carried_trig_within_1pc_of_exact` (tests/ins_closure.rs) and
-/// `val_schuler_carried_trig_within_1pc_of_exact` (tests/ins_analytic.rs).
-#[derive(Clone, Copy, Debug)]
-pub struct LatTrig {
-    lat: f64,
-    sin: f64,
-    cos: f64,
-    left: u32,
+/// sin φ, cos φ of the SINS latitude: from a [`SinCosAnchor`] (the last libm
+/// value plus the angle-addition series, within a few ulp of libm, no build-up
+/// from step to step; see `crate::near`), or from libm at every evaluation
+/// when `exact` (the reference the fidelity tests compare against:
+/// `val_closure_carried_trig_within_1pc_of_exact` in tests/ins_closure.rs,
+/// `val_schuler_carried_trig_within_1pc_of_exact` in tests/ins_analytic.rs).
+/// A step moves the latitude by ~1e-7 rad, so libm is called about once per
+/// 6 km of travel instead of once or twice a step.
+#[inline]
+pub fn lat_sin_cos(anchor: &mut SinCosAnchor, lat: f64, exact: bool) -> (f64, f64) {
+    if exact {
+        lat.sin_cos()
+    } else {
+        anchor.sin_cos(lat)
+    }
 }
 
-impl LatTrig {
-    /// Largest latitude change carried, rad (6 m on the ground).
-    pub const MAX_STEP: f64 = 1e-6;
-    /// Evaluations between two fresh `sin_cos` calls (100 let the carried
-    /// rounding reach 1 % of the seed's 1.4e-7 m cruise closure error; 20
-    /// keep it at 0 there).
-    pub const REANCHOR: u32 = 20;
-
-    pub fn new(lat: f64) -> Self {
-        let (sin, cos) = lat.sin_cos();
-        Self {
-            lat,
-            sin,
-            cos,
-            left: Self::REANCHOR,
-        }
-    }
-
-    /// (sin φ, cos φ) at `lat`, carried from the last evaluation when it is
-    /// close (or computed afresh when `exact`), and remembered for the next.
-    #[inline]
-    pub fn at(&mut self, lat: f64, exact: bool) -> (f64, f64) {
-        let sc = self.peek(lat, exact);
-        *self = Self {
-            lat,
-            sin: sc.0,
-            cos: sc.1,
-            left: if sc.2 { Self::REANCHOR } else { self.left - 1 },
-        };
-        (sc.0, sc.1)
-    }
-
-    /// (sin φ, cos φ, fresh) at `lat` without remembering it.
-    #[inline]
-    pub fn peek(&self, lat: f64, exact: bool) -> (f64, f64, bool) {
-        let d = lat - self.lat;
-        // A NaN jump (a non-finite state) is not near: it takes libm.
-        let near = d.abs() <= Self::MAX_STEP;
-        if exact || self.left == 0 || !near {
-            let (s, c) = lat.sin_cos();
-            return (s, c, true);
-        }
-        let cd = 1.0 - 0.5 * d * d;
-        (
-            self.sin * cd + self.cos * d,
-            self.cos * cd - self.sin * d,
-            false,
-        )
+/// As [`lat_sin_cos`] without moving the anchor (the seed's predictor point).
+#[inline]
+pub fn lat_sin_cos_peek(anchor: &SinCosAnchor, lat: f64, exact: bool) -> (f64, f64) {
+    if exact {
+        lat.sin_cos()
+    } else {
+        anchor.peek(lat)
     }
 }
 
@@ -216,13 +173,13 @@ pub struct Ins {
     pub earth: Earth,
     pub algorithm: Algorithm,
     pub vertical: VerticalChannel,
-    /// sin φ, cos φ from libm at every evaluation instead of carried by
-    /// [`LatTrig`] (for the tests that compare the two).
+    /// sin φ, cos φ from libm at every evaluation instead of from the
+    /// anchor ([`lat_sin_cos`]; for the tests that compare the two).
     pub exact_trig: bool,
     state: NavState,
     inc: increments::IncrementMemory,
     /// sin φ, cos φ at the last evaluation of the seed's equations.
-    trig: LatTrig,
+    trig: SinCosAnchor,
     vref: VerticalRef,
 }
 
@@ -240,7 +197,7 @@ impl Ins {
             exact_trig: false,
             state: init,
             inc: increments::IncrementMemory::new(&init),
-            trig: LatTrig::new(init.lat),
+            trig: SinCosAnchor::default(),
             // Without a reference, `Fixed` holds the initial height (climb rate 0).
             vref: VerticalRef {
                 alt_m: init.alt_m,

@@ -6,18 +6,19 @@
 //! Euler-predicted end with the t₁ samples: local error O(Δt³), global order 2.
 //! The DCM is re-orthonormalised after each step by the caller.
 
-use super::{nav_rates, LatTrig, NavState};
+use super::{lat_sin_cos, lat_sin_cos_peek, nav_rates, NavState};
 use crate::attitude::V3;
 use crate::earth::Earth;
+use crate::near::SinCosAnchor;
 
-/// `trig`: sin φ, cos φ carried between evaluations, and whether to compute
-/// them afresh each time instead ([`LatTrig`]).
+/// `trig`: the anchor of sin φ, cos φ, and whether to call libm at every
+/// evaluation instead ([`lat_sin_cos`]).
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn step(
     earth: &Earth,
     s: &mut NavState,
-    trig: (&mut LatTrig, bool),
+    trig: (&mut SinCosAnchor, bool),
     w0: &V3,
     f0: &V3,
     w1: &V3,
@@ -25,7 +26,7 @@ pub fn step(
     dt: f64,
 ) {
     let (trig, exact) = trig;
-    let k1 = nav_rates(earth, s, trig.at(s.lat, exact), w0, f0);
+    let k1 = nav_rates(earth, s, lat_sin_cos(trig, s.lat, exact), w0, f0);
     let pred = NavState {
         lat: s.lat + dt * k1.lat_dot,
         lon: s.lon + dt * k1.lon_dot,
@@ -33,8 +34,8 @@ pub fn step(
         v_n: s.v_n + dt * k1.v_dot,
         c_nb: s.c_nb + dt * k1.c_dot,
     };
-    // The predicted point is a step away from the start: carried from it.
-    let (sp, cp, _) = trig.peek(pred.lat, exact);
+    // The predicted point is a step away from the start: near the anchor.
+    let (sp, cp) = lat_sin_cos_peek(trig, pred.lat, exact);
     let k2 = nav_rates(earth, &pred, (sp, cp), w1, f1);
     let h = 0.5 * dt;
     s.lat += h * (k1.lat_dot + k2.lat_dot);

@@ -26,7 +26,7 @@ pub fn run(
 }
 
 /// [`run`] with sin φ, cos φ from libm at every step (`exact_trig`) or
-/// carried between steps (the default, `ins::LatTrig`).
+/// carried between steps (the default, `ins::lat_sin_cos`, anchored in `near::SinCosAnchor`).
 pub fn run_trig(
     data: &IdealImuData,
     alg: Algorithm,

@@ -54,9 +54,10 @@ fn asin_small(s: f64) -> f64 {
     s * (1.0 + s2 * (1.0 / 6.0 + s2 * (3.0 / 40.0 + s2 * (5.0 / 112.0 + s2 * (35.0 / 1152.0)))))
 }
 
-/// sin and cos of a slowly moving angle (the latitude): libm when it has
-/// moved more than `SIN_COS_MAX` from the anchor (its last libm argument),
-/// [`sin_cos_near`] from the anchor otherwise.
+/// sin and cos of a slowly moving angle (the latitude, in the flight's RK4
+/// stages and in the SINS): libm when it has moved more than `SIN_COS_MAX`
+/// from the anchor (its last libm argument), [`sin_cos_near`] from the anchor
+/// otherwise.
 #[derive(Clone, Copy, Debug)]
 pub struct SinCosAnchor {
     x0: f64,
@@ -76,6 +77,16 @@ impl Default for SinCosAnchor {
 }
 
 impl SinCosAnchor {
+    /// (sin x, cos x) from the anchor without moving it (libm when far).
+    #[inline]
+    pub fn peek(&self, x: f64) -> (f64, f64) {
+        if (x - self.x0).abs() <= SIN_COS_MAX {
+            return sin_cos_near(x, self.x0, self.s0, self.c0);
+        }
+        x.sin_cos()
+    }
+
+    /// (sin x, cos x), re-anchored at `x` when it is far from the anchor.
     #[inline]
     pub fn sin_cos(&mut self, x: f64) -> (f64, f64) {
         if (x - self.x0).abs() <= SIN_COS_MAX {
