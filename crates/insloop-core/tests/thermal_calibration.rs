@@ -305,3 +305,175 @@ fn type_calibration_is_run_zeros_table_for_every_run() {
         .to_string();
     assert!(e.contains("compensation.calibration"), "{e}");
 }
+
+/// The bin-rate draw of the white-noise chamber (`ChamberSensor::White`) is
+/// the sample-by-sample run (`WhiteSampled`) with the noise drawn otherwise.
+/// Without noise the two must agree: every bin field bit for bit, except the
+/// mean temperature reading, summed as (held steps × reading) instead of step
+/// by step (1e-12 °C). Exercised where the schedule of held readings can go
+/// wrong: a sensor period that straddles bins (0.3 s against 1 s bins), a
+/// quantised reading, a record that ends in an incomplete bin (10.5 s), no
+/// dwell before the first record (the power-on reading is held), a rate
+/// table, the ramp profile, dT/dt and hysteresis terms.
+#[test]
+fn bin_rate_draw_equals_the_sampled_run_without_noise() {
+    use insloop_core::thermal::{run_chamber_with, ChamberSensor};
+    let mut t = imu();
+    t.sensor.noise_c = 0.0;
+    t.sensor.period_s = 0.3;
+    t.sensor.resolution_c = 1.0 / 256.0;
+    t.accel.hysteresis_m_s2 = [2e-3, -1e-3, 5e-4];
+    t.accel.dtdt_bias_m_s2_per_c_s = [1e-2, 0.0, -2e-2];
+    let quiet = ChamberConfig {
+        accel_noise_m_s2: 0.0,
+        gyro_noise_rad_s: 0.0,
+        ..small_chamber()
+    };
+    let cases = [
+        ChamberConfig {
+            record_s: 10.5,
+            soak_dwell_s: 0.0,
+            ..quiet.clone()
+        },
+        ChamberConfig {
+            profile: ChamberProfile::Ramp,
+            soak_dwell_s: 30.0,
+            ramp_rate_c_per_min: 20.0,
+            average_s: 0.5,
+            ..quiet.clone()
+        },
+        quiet,
+    ];
+    for (i, c) in cases.iter().enumerate() {
+        let run = |s| run_chamber_with(&tp(&t), &cp(c), s, 4, 2).unwrap();
+        let (fast, slow) = (run(ChamberSensor::White), run(ChamberSensor::WhiteSampled));
+        assert_eq!(fast.bins.len(), slow.bins.len(), "case {i}");
+        assert!(!fast.bins.is_empty());
+        for (j, (a, b)) in fast.bins.iter().zip(&slow.bins).enumerate() {
+            let mut a2 = *a;
+            assert!(
+                (a.temp_meas_c - b.temp_meas_c).abs() < 1e-12,
+                "case {i} bin {j}: T_meas {} vs {}",
+                a.temp_meas_c,
+                b.temp_meas_c
+            );
+            a2.temp_meas_c = b.temp_meas_c;
+            assert_eq!(a2, *b, "case {i} bin {j}");
+        }
+    }
+}
+
+/// Residual temperature error along the thesis reference flight after
+/// compensation with the table of (seed 11, `run`): per triad and axis
+/// (POST = range, SIGMA = s.d. of 1-s means, MO = mean), as the thesis table
+/// computes them from the temperature-induced channels.
+fn compensated_stats(
+    thermal: &insloop_core::thermal::ThermalParams,
+    chamber: &insloop_core::thermal::ChamberParams,
+    sensor: insloop_core::thermal::ChamberSensor<'_>,
+    run: u64,
+) -> Vec<f64> {
+    use insloop_core::attitude::V3;
+    use insloop_core::thermal::{calibrate_with, thermal_series, Compensator};
+    let table = calibrate_with(thermal, chamber, sensor, 11, run)
+        .unwrap()
+        .table;
+    let dt = 0.1;
+    let w = insloop_core::thermal::THESIS_REFERENCE_FLIGHT;
+    let alt: Vec<f64> = (0..36_000)
+        .map(|k| {
+            let t = k as f64 * dt;
+            let i = w.iter().rposition(|p| p.0 <= t).unwrap().min(w.len() - 2);
+            let (a, b) = (w[i], w[i + 1]);
+            a.1 + (b.1 - a.1) * ((t - a.0) / (b.0 - a.0).max(1e-9)).clamp(0.0, 1.0)
+        })
+        .collect();
+    let s = thermal_series(thermal, &alt, dt, 11, run).unwrap();
+    let mut comp = Compensator::new(&table, true);
+    // Level, at rest in FRD: the specific force points up, −g along z.
+    let (w0, f0) = (V3::zeros(), V3::new(0.0, 0.0, -9.81));
+    let mut res = [Vec::new(), Vec::new()];
+    for k in 0..alt.len() {
+        let p = insloop_core::imu::SensorPerturbation {
+            gyro_bias_rad_s: s.gyro_bias_rad_s[k],
+            gyro_scale: s.gyro_scale[k],
+            accel_bias_m_s2: s.accel_bias_m_s2[k],
+            accel_scale: s.accel_scale[k],
+        };
+        let (g, a) = comp.thermal_residual(s.temp_meas_c[k], &w0, &f0, &p);
+        res[0].push(a);
+        res[1].push(g);
+    }
+    let mut out = Vec::new();
+    for r in &res {
+        for ax in 0..3 {
+            let x: Vec<f64> = r.iter().map(|v| v[ax]).collect();
+            let (lo, hi) = x
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+                    (l.min(v), h.max(v))
+                });
+            let mo = x.iter().sum::<f64>() / x.len() as f64;
+            let means: Vec<f64> = x.chunks(10).map(|c| c.iter().sum::<f64>() / 10.0).collect();
+            let mm = means.iter().sum::<f64>() / means.len() as f64;
+            let var =
+                means.iter().map(|v| (v - mm).powi(2)).sum::<f64>() / (means.len() - 1) as f64;
+            out.extend([hi - lo, var.sqrt(), mo]);
+        }
+    }
+    out
+}
+
+/// The bin-rate draw changes the bits of every white-noise calibration, not
+/// its distribution: over 40 units each (disjoint runs, the thesis IMU in
+/// the default chamber of `thesis-tc`), the compensated POST, SIGMA and MO
+/// of every accelerometer and gyro axis along the reference flight have the
+/// same mean (Welch t) and spread (variance ratio F) with either draw. 18
+/// statistics × 2 tests at an overall level of 1 % (Bonferroni): |t| ≤ 3.60
+/// (Student t, 78 dof, two-sided 1 − 0.01/36) and F(39, 39) within
+/// [0.319, 3.131] (scipy.stats t.ppf / f.ppf). A bin-noise s.d. of σ/√(n/2)
+/// instead of σ/√n fails it: the spread of the compensated MO (the fitted
+/// c0's error) grows by √2, F = 3.56 on accel x.
+#[test]
+fn val_bin_rate_calibration_has_the_sampled_distribution() {
+    use insloop_core::thermal::{ChamberSensor, ThermalConfig};
+    let thermal = ThermalConfig::thesis().params("thermal").unwrap();
+    let chamber = cp(&ChamberConfig::default());
+    let n = 40;
+    let draw = |sensor, runs: std::ops::Range<u64>| -> Vec<Vec<f64>> {
+        runs.map(|r| compensated_stats(&thermal, &chamber, sensor, r))
+            .collect()
+    };
+    let fast = draw(ChamberSensor::White, 1000..1000 + n);
+    let slow = draw(ChamberSensor::WhiteSampled, 0..n);
+    let names = ["POST", "SIGMA", "MO"];
+    for m in 0..fast[0].len() {
+        let what = format!(
+            "{} {} {}",
+            ["accel", "gyro"][m / 9],
+            ["x", "y", "z"][(m / 3) % 3],
+            names[m % 3]
+        );
+        let col = |v: &[Vec<f64>]| v.iter().map(|r| r[m]).collect::<Vec<f64>>();
+        let (a, b) = (col(&fast), col(&slow));
+        let mean = |x: &[f64]| x.iter().sum::<f64>() / x.len() as f64;
+        let var = |x: &[f64]| {
+            let mu = mean(x);
+            x.iter().map(|v| (v - mu).powi(2)).sum::<f64>() / (x.len() - 1) as f64
+        };
+        let (va, vb) = (var(&a), var(&b));
+        let t = (mean(&a) - mean(&b)) / (va / a.len() as f64 + vb / b.len() as f64).sqrt();
+        let f = va / vb;
+        println!(
+            "{what}: mean {:.4e} vs {:.4e} (t = {t:.2}), s.d. ratio {:.3}",
+            mean(&a),
+            mean(&b),
+            f.sqrt()
+        );
+        assert!(t.abs() <= 3.60, "{what}: means differ, t = {t:.2}");
+        assert!(
+            (0.319..=3.131).contains(&f),
+            "{what}: spreads differ, F = {f:.3}"
+        );
+    }
+}

@@ -180,6 +180,10 @@ impl CompensationParams {
                         true,
                     ))
                 }
+                // The reference form: computed, not cached.
+                (CalibrationScope::Type, ChamberSensor::WhiteSampled) => {
+                    calibrate_with(thermal, &self.chamber, sensor, seed, 0)?.table
+                }
                 (CalibrationScope::Type, ChamberSensor::Imu(_)) => {
                     return Err(Error::config(
                         "compensation.calibration",

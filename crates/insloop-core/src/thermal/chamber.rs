@@ -14,9 +14,11 @@
 //! What produces the raw samples ([`ChamberSensor`]):
 //! - `White` (the default of [`run_chamber`]): the sensor equation
 //!   ([`SensorError::raw`]) raw = (1 + s0 + s(T))∘u + b0 + b(T) + white noise,
-//!   σ per sample, from the streams `thermal.chamber.gyro` /
-//!   `thermal.chamber.accel`, with b0, s0 the chamber keys `*_bias0_*`,
-//!   `*_scale0_ppm`;
+//!   σ per sample, with b0, s0 the chamber keys `*_bias0_*`, `*_scale0_ppm`.
+//!   Drawn at the bin rate, not sample by sample (see "Bin-rate draw" below);
+//! - `WhiteSampled`: the same sensor simulated sample by sample (every
+//!   sample's noise drawn, every temperature reading of the dwells too): the
+//!   reference the bin-rate draw is tested against (same distribution);
 //! - `Imu(&ImuParams)`: the IMU model ([`Imu`]) with the thermal errors added
 //!   through [`crate::imu::SensorPerturbation`] — the same pipeline as in
 //!   flight (cross-axis, AR(1), bias instability, quantisation …). It is
@@ -26,6 +28,29 @@
 //!   streams. No installation misalignment: the fixture holds the IMU case.
 //!
 //! The temperature reading uses the stream `thermal.chamber.sensor`.
+//!
+//! Bin-rate draw (`White`). With the white-noise sensor everything in a run
+//! but the noise is deterministic: the IMU temperature (the model starts
+//! settled, its inputs are the set-points), the thermal errors, the true
+//! rates and forces, and the temperature sensor's lagged value. That part —
+//! a [`ChamberPlan`] — depends on the thermal model and the chamber only, so
+//! it is computed once per process and shared by every run (and every
+//! unit of a Monte Carlo). What is random is drawn per run, with the exact
+//! distribution of the sample-by-sample simulation:
+//! - the mean of the n = `average_s`·`sample_rate_hz` white-noise samples of
+//!   a bin is one Gaussian N(0, σ²/n) per axis (streams
+//!   `thermal.chamber.gyro` / `thermal.chamber.accel`, 3 draws per bin each);
+//! - the temperature readings: each sensor sample held during a recorded
+//!   step is lagged value + N(0, σ_T²), quantised (stream
+//!   `thermal.chamber.sensor`, one draw per such sample, in time order; the
+//!   readings of the dwells, which nothing records, are not drawn). A bin's
+//!   T̄_meas is the mean of the readings held over its steps.
+//!
+//! The noise draws are independent of each other and of the deterministic
+//! part in both forms, so a calibration drawn this way has the same
+//! distribution as the sampled one (other bits): `tests/thermal_calibration.rs`
+//! checks the equality without noise, and the distributions of the
+//! compensated residuals with it.
 
 use super::errors::ThermalErrors;
 use super::model::ThermalModel;
@@ -40,6 +65,7 @@ use rand::Rng;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize, Serializer};
 use std::ops::Deref;
+use std::sync::{Arc, Mutex};
 
 /// Temperature profile of the chamber.
 #[derive(
@@ -276,9 +302,12 @@ pub struct ChamberData {
 /// What produces the chamber's raw samples (see the module documentation).
 #[derive(Clone, Copy, Debug, Default)]
 pub enum ChamberSensor<'a> {
-    /// Ideal sensor + the chamber's constant errors + white noise.
+    /// Ideal sensor + the chamber's constant errors + white noise, drawn at
+    /// the bin rate.
     #[default]
     White,
+    /// The same sensor simulated sample by sample (the reference of `White`).
+    WhiteSampled,
     /// The IMU model with these parameters.
     Imu(&'a ImuParams),
 }
@@ -290,7 +319,55 @@ pub const CHAMBER_IMU_SESSION: &str = "thermal.chamber.imu";
 enum Source {
     /// Gyro and accelerometer noise streams.
     White(Box<[rng::StreamRng; 2]>),
+    /// No noise: the deterministic part of a `White` run, and which
+    /// temperature readings its bins hold.
+    Plan(Box<Schedule>),
     Imu(Box<Imu>),
+}
+
+/// Which temperature-sensor samples the recorded steps hold, and for how
+/// many steps of which bin. The sensor samples at steps k·`every` of its
+/// life (k ≥ 1; the reading made at power-on is held before the first) —
+/// the rule of [`TempSensor::step`].
+struct Schedule {
+    every: u64,
+    /// Sensor steps so far.
+    steps: u64,
+    /// Index in `lagged_c` of the held sample, `None` when a new sample has
+    /// been taken since (or at power-on).
+    held: Option<u32>,
+    /// Noise-free reading (the lagged temperature) of every held sample, in
+    /// time order.
+    lagged_c: Vec<f64>,
+    /// (bin, sample, steps): run-length entries in bin order.
+    holds: Vec<(u32, u32, u32)>,
+}
+
+impl Schedule {
+    fn advance(&mut self, n: u64) {
+        let before = self.steps / self.every;
+        self.steps += n;
+        if self.steps / self.every != before {
+            self.held = None;
+        }
+    }
+    /// One recorded step into bin `bin`; `reading_c` is the noise-free reading held now.
+    fn hold(&mut self, bin: usize, reading_c: f64) {
+        self.advance(1);
+        let id = match self.held {
+            Some(i) => i,
+            None => {
+                self.lagged_c.push(reading_c);
+                let i = (self.lagged_c.len() - 1) as u32;
+                self.held = Some(i);
+                i
+            }
+        };
+        match self.holds.last_mut() {
+            Some(h) if h.0 == bin as u32 && h.1 == id => h.2 += 1,
+            _ => self.holds.push((bin as u32, id, 1)),
+        }
+    }
 }
 
 /// Body(FRD) → ENU DCM of six-position `p` at table angle 0: body axis i = p/2
@@ -341,6 +418,12 @@ impl Chamber<'_> {
                     self.stage.advance_ambient(ambient_c);
                 }
             }
+            Source::Plan(s) => {
+                for _ in 0..n {
+                    self.stage.advance_ambient(ambient_c);
+                }
+                s.advance(n as u64);
+            }
             Source::Imu(imu) => {
                 for _ in 0..n {
                     let o = self.stage.step_ambient(ambient_c);
@@ -360,22 +443,10 @@ impl Chamber<'_> {
                 let cfg = self.cfg;
                 let ng = V3::from_fn(|_, _| rng_g.sample::<f64, _>(StandardNormal));
                 let na = V3::from_fn(|_, _| rng_a.sample::<f64, _>(StandardNormal));
-                let s0g = V3::from(cfg.gyro_scale0_ppm) * 1e-6;
-                let s0a = V3::from(cfg.accel_scale0_ppm) * 1e-6;
-                // The sensor equation with the unit's constant bias and the
-                // total scale error, then the thermal bias and the noise.
-                let gyro = SensorError {
-                    scale: s0g + pert.gyro_scale,
-                    bias: V3::from(cfg.gyro_bias0_rad_s),
-                };
-                let accel = SensorError {
-                    scale: s0a + pert.accel_scale,
-                    bias: V3::from(cfg.accel_bias0_m_s2),
-                };
-                let g = gyro.raw(w_b) + pert.gyro_bias_rad_s + ng * cfg.gyro_noise_rad_s;
-                let a = accel.raw(f_b) + pert.accel_bias_m_s2 + na * cfg.accel_noise_m_s2;
-                (g, a)
+                let (g, a) = white_mean(cfg, w_b, f_b, pert);
+                (g + ng * cfg.gyro_noise_rad_s, a + na * cfg.accel_noise_m_s2)
             }
+            Source::Plan(_) => white_mean(self.cfg, w_b, f_b, pert),
             Source::Imu(imu) => {
                 let o = imu.step_rates(w_b, f_b, pert);
                 (o.gyro, o.accel)
@@ -396,6 +467,9 @@ impl Chamber<'_> {
         let mut count = 0usize;
         for k in 0..n {
             let o = self.stage.step_ambient(ambient(k));
+            if let Source::Plan(s) = &mut self.source {
+                s.hold(self.bins.len(), o.temp_meas_c);
+            }
             let c_bn = if self.rate != 0.0 {
                 (rot_up(self.rate * k as f64 * self.dt) * c0).transpose()
             } else {
@@ -431,7 +505,32 @@ impl Chamber<'_> {
                 count = 0;
             }
         }
+        // The incomplete last bin is dropped, and with it what it held.
+        if let Source::Plan(s) = &mut self.source {
+            let done = self.bins.len() as u32;
+            while s.holds.last().is_some_and(|h| h.0 >= done) {
+                s.holds.pop();
+            }
+        }
     }
+}
+
+/// The noise-free output of the white-noise sensor: the sensor equation with
+/// the unit's constant bias and the total scale error, plus the thermal bias.
+#[inline]
+fn white_mean(cfg: &ChamberConfig, w_b: &V3, f_b: &V3, pert: &SensorPerturbation) -> (V3, V3) {
+    let gyro = SensorError {
+        scale: V3::from(cfg.gyro_scale0_ppm) * 1e-6 + pert.gyro_scale,
+        bias: V3::from(cfg.gyro_bias0_rad_s),
+    };
+    let accel = SensorError {
+        scale: V3::from(cfg.accel_scale0_ppm) * 1e-6 + pert.accel_scale,
+        bias: V3::from(cfg.accel_bias0_m_s2),
+    };
+    (
+        gyro.raw(w_b) + pert.gyro_bias_rad_s,
+        accel.raw(f_b) + pert.accel_bias_m_s2,
+    )
 }
 
 /// Run the chamber on the IMU `thermal` with the white-noise sensor; random
@@ -453,40 +552,26 @@ pub fn run_chamber_with(
     seed: u64,
     run: u64,
 ) -> Result<ChamberData> {
-    let cfg: &ChamberConfig = cfg;
-    let dt = 1.0 / cfg.sample_rate_hz;
-    let earth = Earth::krasovsky();
-    let lat = cfg.lat_deg.to_radians();
-    let first_air = match cfg.profile {
-        ChamberProfile::Soak => cfg.soak_temps_c[0],
-        ChamberProfile::Ramp => cfg.ramp_start_c,
+    let white = |bins| ChamberData {
+        bins,
+        average_s: cfg.average_s,
+        accel_bias0_m_s2: cfg.accel_bias0_m_s2,
+        accel_scale0: cfg.accel_scale0_ppm.map(|v| v * 1e-6),
+        gyro_bias0_rad_s: cfg.gyro_bias0_rad_s,
+        gyro_scale0: cfg.gyro_scale0_ppm.map(|v| v * 1e-6),
     };
-    let mut model = ThermalModel::with_ambient(thermal, dt, first_air)?;
-    // The IMU has been powered for long: self-heating settled.
-    model.settle(first_air);
-    let t0 = model.temp_c();
-    let sensor_t = TempSensor::with_stream(
-        thermal,
-        dt,
-        t0,
-        rng::stream(seed, run, "thermal.chamber.sensor"),
-    )?;
-    let stage = ThermalStage {
-        model,
-        sensor: sensor_t,
-        errors: ThermalErrors::new(thermal, t0),
-    };
-    let (source, b0a, s0a, b0g, s0g) = match sensor {
-        ChamberSensor::White => (
-            Source::White(Box::new([
+    let sensor_stream = || rng::stream(seed, run, "thermal.chamber.sensor");
+    match sensor {
+        ChamberSensor::White => Ok(white(
+            chamber_plan(thermal, cfg)?.draw(thermal, cfg, seed, run),
+        )),
+        ChamberSensor::WhiteSampled => {
+            let source = Source::White(Box::new([
                 rng::stream(seed, run, "thermal.chamber.gyro"),
                 rng::stream(seed, run, "thermal.chamber.accel"),
-            ])),
-            cfg.accel_bias0_m_s2,
-            cfg.accel_scale0_ppm.map(|v| v * 1e-6),
-            cfg.gyro_bias0_rad_s,
-            cfg.gyro_scale0_ppm.map(|v| v * 1e-6),
-        ),
+            ]));
+            Ok(white(simulate(thermal, cfg, source, sensor_stream())?.0))
+        }
         ChamberSensor::Imu(imu_p) => {
             for (key, v) in [
                 ("accel_bias0_m_s2", cfg.accel_bias0_m_s2),
@@ -507,8 +592,42 @@ pub fn run_chamber_with(
             let v = |x: V3| [x.x, x.y, x.z];
             let (b0a, s0a) = (v(imu.accel.bias), v(imu.accel.scale));
             let (b0g, s0g) = (v(imu.gyro.bias), v(imu.gyro.scale));
-            (Source::Imu(Box::new(imu)), b0a, s0a, b0g, s0g)
+            let (bins, _) = simulate(thermal, cfg, Source::Imu(Box::new(imu)), sensor_stream())?;
+            Ok(ChamberData {
+                bins,
+                average_s: cfg.average_s,
+                accel_bias0_m_s2: b0a,
+                accel_scale0: s0a,
+                gyro_bias0_rad_s: b0g,
+                gyro_scale0: s0g,
+            })
         }
+    }
+}
+
+/// The chamber run step by step with raw samples from `source` and the
+/// temperature-sensor noise from `sensor_rng`: its bins, and the source.
+fn simulate(
+    thermal: &ThermalParams,
+    cfg: &ChamberConfig,
+    source: Source,
+    sensor_rng: rng::StreamRng,
+) -> Result<(Vec<ChamberBin>, Source)> {
+    let dt = 1.0 / cfg.sample_rate_hz;
+    let earth = Earth::krasovsky();
+    let lat = cfg.lat_deg.to_radians();
+    let first_air = match cfg.profile {
+        ChamberProfile::Soak => cfg.soak_temps_c[0],
+        ChamberProfile::Ramp => cfg.ramp_start_c,
+    };
+    let mut model = ThermalModel::with_ambient(thermal, dt, first_air)?;
+    // The IMU has been powered for long: self-heating settled.
+    model.settle(first_air);
+    let t0 = model.temp_c();
+    let stage = ThermalStage {
+        model,
+        sensor: TempSensor::with_stream(thermal, dt, t0, sensor_rng)?,
+        errors: ThermalErrors::new(thermal, t0),
     };
     let per_bin = ((cfg.average_s * cfg.sample_rate_hz).round() as usize).max(1);
     let mut ch = Chamber {
@@ -549,12 +668,144 @@ pub fn run_chamber_with(
             "records no complete averaging bin",
         ));
     }
-    Ok(ChamberData {
-        bins: ch.bins,
-        average_s: cfg.average_s,
-        accel_bias0_m_s2: b0a,
-        accel_scale0: s0a,
-        gyro_bias0_rad_s: b0g,
-        gyro_scale0: s0g,
-    })
+    Ok((ch.bins, ch.source))
+}
+
+/// The deterministic part of a white-noise chamber run (see the module
+/// documentation, "Bin-rate draw"): the bins without noise, and the
+/// noise-free temperature readings they hold.
+#[derive(Debug)]
+pub struct ChamberPlan {
+    /// Raw outputs without noise; `temp_meas_c` is filled per run.
+    bins: Vec<ChamberBin>,
+    /// Samples per bin.
+    per_bin: usize,
+    /// Lagged temperature at every sensor sample a recorded step holds.
+    lagged_c: Vec<f64>,
+    /// (bin, sample, steps held).
+    holds: Vec<(u32, u32, u32)>,
+}
+
+impl ChamberPlan {
+    /// Compute the plan of `thermal` in chamber `cfg` (no cache).
+    pub fn new(thermal: &ThermalParams, cfg: &ChamberParams) -> Result<Self> {
+        // The same IMU with a noise-free, unquantised temperature sensor: its
+        // reading at a sample is the lagged temperature.
+        let mut quiet = thermal.config().clone();
+        quiet.sensor.noise_c = 0.0;
+        quiet.sensor.resolution_c = 0.0;
+        let quiet = quiet.params("thermal")?;
+        let dt = 1.0 / cfg.sample_rate_hz;
+        let schedule = Schedule {
+            // TempSensor::with_stream's sampling period in steps.
+            every: u64::from(((thermal.sensor.period_s / dt).round() as u32).max(1)),
+            steps: 0,
+            held: None,
+            lagged_c: Vec::new(),
+            holds: Vec::new(),
+        };
+        // This stream draws nothing (no sensor noise).
+        let unused = rng::stream(0, 0, "thermal.chamber.plan");
+        let (bins, source) = simulate(&quiet, cfg, Source::Plan(Box::new(schedule)), unused)?;
+        let Source::Plan(s) = source else {
+            unreachable!("simulate returns the source it was given")
+        };
+        Ok(Self {
+            bins,
+            per_bin: ((cfg.average_s * cfg.sample_rate_hz).round() as usize).max(1),
+            lagged_c: s.lagged_c,
+            holds: s.holds,
+        })
+    }
+
+    /// Number of averaged bins.
+    pub fn len(&self) -> usize {
+        self.bins.len()
+    }
+
+    /// Whether the plan has no bin (never: [`ChamberPlan::new`] refuses it).
+    pub fn is_empty(&self) -> bool {
+        self.bins.is_empty()
+    }
+
+    /// The bins of run (seed, run): the plan plus its noise, drawn at the
+    /// bin rate with the distribution of the sample-by-sample run.
+    pub fn draw(
+        &self,
+        thermal: &ThermalParams,
+        cfg: &ChamberConfig,
+        seed: u64,
+        run: u64,
+    ) -> Vec<ChamberBin> {
+        let ts = &thermal.sensor;
+        let mut rng_t = rng::stream(seed, run, "thermal.chamber.sensor");
+        let inv_q = if ts.resolution_c > 0.0 {
+            1.0 / ts.resolution_c
+        } else {
+            0.0
+        };
+        // One reading per held sample, as TempSensor::sample makes it.
+        let readings: Vec<f64> = self
+            .lagged_c
+            .iter()
+            .map(|&z| {
+                let mut v = z;
+                if ts.noise_c > 0.0 {
+                    let chi: f64 = rng_t.sample(StandardNormal);
+                    v += ts.noise_c * chi;
+                }
+                if ts.resolution_c > 0.0 {
+                    v = (v * inv_q).round_ties_even() * ts.resolution_c;
+                }
+                v
+            })
+            .collect();
+        let mut bins = self.bins.clone();
+        for b in &mut bins {
+            b.temp_meas_c = 0.0;
+        }
+        for &(b, i, n) in &self.holds {
+            bins[b as usize].temp_meas_c += f64::from(n) * readings[i as usize];
+        }
+        // The mean of n white samples of s.d. σ is N(0, σ²/n).
+        let m = 1.0 / self.per_bin as f64;
+        let (sg, sa) = (
+            cfg.gyro_noise_rad_s * m.sqrt(),
+            cfg.accel_noise_m_s2 * m.sqrt(),
+        );
+        let mut rng_g = rng::stream(seed, run, "thermal.chamber.gyro");
+        let mut rng_a = rng::stream(seed, run, "thermal.chamber.accel");
+        for b in &mut bins {
+            b.temp_meas_c *= m;
+            let ng = V3::from_fn(|_, _| rng_g.sample::<f64, _>(StandardNormal));
+            let na = V3::from_fn(|_, _| rng_a.sample::<f64, _>(StandardNormal));
+            b.gyro_raw_rad_s += ng * sg;
+            b.accel_raw_m_s2 += na * sa;
+        }
+        bins
+    }
+}
+
+/// Plans made so far in this process, newest last.
+type PlanCache = Vec<(ThermalParams, ChamberParams, Arc<ChamberPlan>)>;
+static PLANS: Mutex<PlanCache> = Mutex::new(Vec::new());
+/// A few IMU models' worth (each plan is ~1 MB for the default chamber).
+const PLAN_CACHE_LEN: usize = 8;
+
+/// The plan of `thermal` in `cfg`, from the cache when this process has made
+/// it before. The key is everything a plan depends on (thermal model and
+/// chamber, compared by value) and no seed: the plan has no randomness, so
+/// every run and every unit share it. Computed under the lock, so threads
+/// asking at once wait for one computation.
+pub fn chamber_plan(thermal: &ThermalParams, cfg: &ChamberParams) -> Result<Arc<ChamberPlan>> {
+    let mut c = PLANS.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(e) = c.iter().find(|(t, ch, _)| t == thermal && ch == cfg) {
+        return Ok(Arc::clone(&e.2));
+    }
+    let plan = Arc::new(ChamberPlan::new(thermal, cfg)?);
+    if c.len() == PLAN_CACHE_LEN {
+        c.remove(0);
+    }
+    c.push((thermal.clone(), cfg.clone(), Arc::clone(&plan)));
+    Ok(plan)
 }

@@ -10,7 +10,7 @@
 //! with ū the true specific force or rate — the sensor equation
 //! raw = (1 + s)∘u + b with polynomial b and s. Linear in θ = (c, d):
 //! ordinary least squares by SVD of the column-scaled design matrix A (Golub
-//! & Van Loan 4th ed. §5.5), covariance Cov θ = s²(AᵀA)⁻¹, s² = |r|²/(m − p)
+//! & Van Loan 4th ed. §5.5; computed as QR, then the SVD of R), covariance Cov θ = s²(AᵀA)⁻¹, s² = |r|²/(m − p)
 //! (Björck, *Numerical Methods for Least Squares Problems* §1.1.3). Without a
 //! rate table the gyro scale factor is not fitted (the Earth rate alone cannot
 //! resolve it: the table then gives ŝ = 0 and no σ).
@@ -105,7 +105,15 @@ fn fit_axis(
     for (c, n) in norms.iter().enumerate() {
         a.column_mut(c).scale_mut(1.0 / n);
     }
-    let svd = a.clone().svd(true, true);
+    // A = QR (Householder), then the SVD of the small p×p R: A = (Q·U_R)·Σ·Vᵀ
+    // has the singular values and V of R, so the rank check, the solution
+    // θ = V Σ⁻¹ U_Rᵀ (Qᵀb)₁..ₚ and the covariance are those of A's SVD,
+    // without forming the m×p factor of a full SVD (Golub & Van Loan 4th
+    // ed. §5.4.5, R-bidiagonalisation).
+    let qr = a.clone().qr();
+    let mut qtb = rhs.clone();
+    qr.q_tr_mul(&mut qtb);
+    let svd = qr.r().svd(true, true);
     let sv = &svd.singular_values;
     let smax = sv.max();
     let smin = sv.min();
@@ -120,7 +128,7 @@ fn fit_axis(
         ));
     }
     let theta_s = svd
-        .solve(&rhs, 0.0)
+        .solve(&qtb.rows(0, p).into_owned(), 0.0)
         .map_err(|e| Error::input(format!("{what}: least squares failed: {e}")))?;
     let resid = &rhs - &a * &theta_s;
     let dof = m - p;

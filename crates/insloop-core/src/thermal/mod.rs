@@ -35,8 +35,8 @@ pub use calibration::{
     CompensationSource,
 };
 pub use chamber::{
-    run_chamber, run_chamber_with, ChamberConfig, ChamberData, ChamberParams, ChamberProfile,
-    ChamberSensor,
+    chamber_plan, run_chamber, run_chamber_with, ChamberConfig, ChamberData, ChamberParams,
+    ChamberPlan, ChamberProfile, ChamberSensor,
 };
 pub use compensation::{CompensationTable, Compensator, SensorPolys};
 pub use errors::{AccelThermalConfig, GyroThermalConfig, ThermalErrors};
