@@ -133,7 +133,7 @@ struct Shared<'a, F> {
     ctl: Control<'a>,
     layout: OnceLock<Layout>,
     mismatch: Mutex<Option<String>>,
-    slots: Vec<Mutex<Spread>>,
+    slots: Vec<Mutex<stats::Slot>>,
     outputs: Mutex<Vec<(u64, RunOutput)>>,
     cancelled: AtomicBool,
 }
@@ -142,12 +142,12 @@ impl<F> Shared<'_, F>
 where
     F: Fn(u64) -> Result<RunOutput> + Sync,
 {
-    fn slot(&self) -> std::sync::MutexGuard<'_, Spread> {
+    fn slot(&self) -> std::sync::MutexGuard<'_, stats::Slot> {
         let i = rayon::current_thread_index().unwrap_or(0) % self.slots.len();
         self.slots[i].lock().unwrap_or_else(|e| e.into_inner())
     }
     fn fail(&self, run: u64, kind: &str, reason: String) {
-        self.slot().failures.push(Failure {
+        self.slot().spread.failures.push(Failure {
             run,
             seed: self.cfg.seed,
             kind: kind.to_string(),
@@ -203,7 +203,7 @@ where
                                     .unwrap_or_else(|e| e.into_inner())
                                     .push((run, out));
                             }
-                            Moments::leaf(&x)
+                            Moments::leaf_owned(x)
                         }
                     }
                 },
@@ -272,7 +272,7 @@ where
         layout: OnceLock::new(),
         mismatch: Mutex::new(None),
         slots: (0..pool.current_num_threads().max(1))
-            .map(|_| Mutex::new(Spread::default()))
+            .map(|_| Mutex::new(stats::Slot::default()))
             .collect(),
         outputs: Mutex::new(Vec::new()),
         cancelled: AtomicBool::new(false),
@@ -282,10 +282,14 @@ where
         use rayon::prelude::*;
         parts
             .par_iter()
-            .map(|&(start, level)| Block {
-                start,
-                level,
-                moments: sh.block(start, level),
+            .map(|&(start, level)| {
+                let mut moments = sh.block(start, level);
+                moments.materialise();
+                Block {
+                    start,
+                    level,
+                    moments,
+                }
             })
             .collect()
     });
@@ -298,7 +302,9 @@ where
     let mut spread = Spread::default();
     for s in sh.slots {
         spread.merge(
-            s.into_inner().unwrap_or_else(|e| e.into_inner()),
+            s.into_inner()
+                .unwrap_or_else(|e| e.into_inner())
+                .finish(cfg.percentile_bins),
             cfg.percentile_bins,
         );
     }

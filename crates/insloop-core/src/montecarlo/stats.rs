@@ -105,15 +105,30 @@ pub struct Moments {
 
 impl Moments {
     pub fn leaf(x: &[f64]) -> Self {
+        Self::leaf_owned(x.to_vec())
+    }
+    /// The moments of one run, taking its values. M2 = 0 is left implicit
+    /// (an empty `m2`) until [`Moments::materialise`]: a leaf is merged at
+    /// once, and a merge with an implicit zero gives the same bits.
+    pub fn leaf_owned(x: Vec<f64>) -> Self {
         Self {
             n: 1,
-            mean: x.to_vec(),
-            m2: vec![0.0; x.len()],
+            mean: x,
+            m2: Vec::new(),
+        }
+    }
+    /// Write out an implicit M2 = 0 (every `Moments` outside a batch has
+    /// its full vectors).
+    pub fn materialise(&mut self) {
+        if self.n > 0 && self.m2.is_empty() {
+            self.m2 = vec![0.0; self.mean.len()];
         }
     }
     /// Chan–Golub–LeVeque merge of `a` (lower run indices) and `b`:
-    /// δ = x̄_b − x̄_a, x̄ = x̄_a + δ·n_b/n, M2 = M2_a + M2_b + δ²·n_a·n_b/n.
-    /// An empty side returns the other unchanged (bit-exact identity).
+    /// δ = x̄_b − x̄_a, x̄ = x̄_a + δ·n_b/n, M2 = M2_a + (M2_b + δ²·n_a·n_b/n).
+    /// An empty side returns the other unchanged (bit-exact identity). An
+    /// implicit M2 = 0 (a leaf) drops its term: 0 + y = y exactly for y ≥ 0,
+    /// so the bits are those of the explicit zeros.
     pub fn merge(a: Moments, b: Moments) -> Moments {
         if a.n == 0 {
             return b;
@@ -127,12 +142,47 @@ impl Moments {
         let wb = nb / nf;
         let wab = na * nb / nf;
         let mut mean = a.mean;
-        let mut m2 = a.m2;
-        for i in 0..mean.len() {
-            let d = b.mean[i] - mean[i];
-            mean[i] += d * wb;
-            m2[i] += b.m2[i] + d * d * wab;
-        }
+        let (a_m2, b_m2) = (a.m2, b.m2);
+        // One loop per case, each a straight pass the compiler vectorises.
+        let mean_b = &b.mean[..mean.len()];
+        let m2 = match (a_m2.is_empty(), b_m2.is_empty()) {
+            (true, true) => {
+                let mut m2 = vec![0.0; mean.len()];
+                for ((m, q), &xb) in mean.iter_mut().zip(&mut m2).zip(mean_b) {
+                    let d = xb - *m;
+                    *m += d * wb;
+                    *q = d * d * wab;
+                }
+                m2
+            }
+            (true, false) => {
+                let mut m2 = b_m2;
+                for ((m, q), &xb) in mean.iter_mut().zip(&mut m2).zip(mean_b) {
+                    let d = xb - *m;
+                    *m += d * wb;
+                    *q += d * d * wab;
+                }
+                m2
+            }
+            (false, true) => {
+                let mut m2 = a_m2;
+                for ((m, q), &xb) in mean.iter_mut().zip(&mut m2).zip(mean_b) {
+                    let d = xb - *m;
+                    *m += d * wb;
+                    *q += d * d * wab;
+                }
+                m2
+            }
+            (false, false) => {
+                let mut m2 = a_m2;
+                for (((m, q), &xb), &qb) in mean.iter_mut().zip(&mut m2).zip(mean_b).zip(&b_m2) {
+                    let d = xb - *m;
+                    *m += d * wb;
+                    *q += qb + d * d * wab;
+                }
+                m2
+            }
+        };
         Moments { n, mean, m2 }
     }
 }
@@ -419,6 +469,128 @@ impl Hist {
     }
 }
 
+/// Columns binned together in [`hists_of_rows`] (a tile of min/max and
+/// counts stays in cache while the rows stream past).
+const TILE: usize = 256;
+
+/// The histograms of `cols` columns of values laid out row by row
+/// (`buf[r * cols + j]`, one row per run), built at once: column j's is the
+/// state [`Hist::add`] reaches value by value. That state is a function of
+/// the set of values (see [`Hist`]): efloor = the largest exp_floor, the
+/// width 2^e the smallest e ≥ efloor at which the values span ≤ `bins` bins
+/// ([`coarsening`] of the lowest and highest value's bins), the bins from
+/// the lowest value's to the highest's. exp_floor and ⌊x/2^e⌋ are monotone
+/// in |x| and x, so the extremes give them; one pass finds those, one counts.
+pub(crate) fn hists_of_rows(buf: &[f64], cols: usize, bins: usize) -> Vec<Hist> {
+    let mut out = Vec::with_capacity(cols);
+    if cols == 0 {
+        return out;
+    }
+    let rows = buf.len() / cols;
+    let mut lo = [0f64; TILE];
+    let mut hi = [0f64; TILE];
+    for j0 in (0..cols).step_by(TILE) {
+        let w = TILE.min(cols - j0);
+        lo[..w].copy_from_slice(&buf[j0..j0 + w]);
+        hi[..w].copy_from_slice(&buf[j0..j0 + w]);
+        for r in 1..rows {
+            let row = &buf[r * cols + j0..r * cols + j0 + w];
+            for ((l, h), &v) in lo[..w].iter_mut().zip(&mut hi[..w]).zip(row) {
+                *l = if v < *l { v } else { *l };
+                *h = if v > *h { v } else { *h };
+            }
+        }
+        let first = out.len();
+        for i in 0..w {
+            let efloor = exp_floor(lo[i]).max(exp_floor(hi[i]));
+            let (b_lo, b_hi) = (bin_index(lo[i], efloor), bin_index(hi[i], efloor));
+            let k = coarsening(b_lo, b_hi, bins);
+            let (l, h) = (b_lo >> k, b_hi >> k);
+            out.push(Hist {
+                exp: efloor + k as i32,
+                lo: l,
+                counts: vec![0; (h - l + 1) as usize],
+                efloor,
+            });
+        }
+        for r in 0..rows {
+            let row = &buf[r * cols + j0..r * cols + j0 + w];
+            for (h, &v) in out[first..].iter_mut().zip(row) {
+                h.counts[(bin_index(v, h.exp) - h.lo) as usize] += 1;
+            }
+        }
+    }
+    out
+}
+
+/// Values binned at once per thread slot: at most this many bytes of
+/// buffered percentile-channel values (64 MB: 20 runs of 1 h at 10 Hz).
+const SLOT_BUFFER_BYTES: usize = 64 << 20;
+/// ... and at most this many runs.
+const SLOT_BUFFER_RUNS: usize = 64;
+
+/// One worker thread's share of a batch: the order-free statistics, with
+/// the percentile-channel values of its first runs buffered and binned at
+/// once ([`hists_of_rows`]) — value by value, the first runs' values are
+/// mostly new extremes, each of which re-bins a histogram. Later runs are
+/// added value by value (by then few values fall outside the range). The
+/// histograms are the same either way (a function of the set of values).
+#[derive(Debug, Default)]
+pub(crate) struct Slot {
+    pub spread: Spread,
+    buf: Vec<f64>,
+    rows: usize,
+    /// Runs to buffer before binning (0 until the first run sets it).
+    cap: usize,
+    binned: bool,
+}
+
+impl Slot {
+    pub(crate) fn add_run(&mut self, run: u64, lay: &Layout, x: &[f64], bins: usize) {
+        let n_t = lay.n_t();
+        self.spread.add_extremes(run, lay, x);
+        if self.binned {
+            self.spread.add_hists(lay, x, bins);
+            return;
+        }
+        let cols = lay.hist.len() * n_t;
+        if self.cap == 0 {
+            self.cap = (SLOT_BUFFER_BYTES / (8 * cols.max(1))).clamp(1, SLOT_BUFFER_RUNS);
+            self.buf.reserve_exact(self.cap * cols);
+        }
+        for &c in &lay.hist {
+            self.buf.extend_from_slice(&x[c * n_t..(c + 1) * n_t]);
+        }
+        self.rows += 1;
+        if self.rows == self.cap {
+            self.bin(bins);
+        }
+    }
+    /// Bin the buffered values into the histograms.
+    fn bin(&mut self, bins: usize) {
+        self.binned = true;
+        if self.rows == 0 {
+            return;
+        }
+        let cols = self.buf.len() / self.rows;
+        let built = hists_of_rows(&self.buf, cols, bins);
+        for (h, b) in self.spread.hist.iter_mut().zip(built) {
+            if h.is_empty() {
+                *h = b;
+            } else {
+                h.merge(&b, bins);
+            }
+        }
+        self.buf = Vec::new();
+        self.rows = 0;
+    }
+    /// The slot's statistics, every value binned.
+    pub(crate) fn finish(mut self, bins: usize) -> Spread {
+        self.bin(bins);
+        self.spread
+    }
+}
+
 /// The order-free part of the statistics of a set of runs.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct Spread {
@@ -434,42 +606,58 @@ pub struct Spread {
     pub failures: Vec<Failure>,
 }
 
+/// Minimum under the IEEE total order for finite values (all a run's values
+/// are: `flatten` refuses others): the `<` order, and for equal values the
+/// OR of the bits, which is −0 for {−0, +0} and the value otherwise.
+/// Branch-free selects (the baseline x86-64 target has no 64-bit integer
+/// compare to vectorise `total_cmp` with).
+#[inline(always)]
 fn tmin(a: f64, b: f64) -> f64 {
-    if b.total_cmp(&a).is_lt() {
-        b
+    let m = if b < a { b } else { a };
+    if b == a {
+        f64::from_bits(a.to_bits() | b.to_bits())
     } else {
-        a
+        m
     }
 }
+/// Maximum likewise: for equal values the AND of the bits (+0 for {−0, +0}).
+#[inline(always)]
 fn tmax(a: f64, b: f64) -> f64 {
-    if b.total_cmp(&a).is_gt() {
-        b
+    let m = if b > a { b } else { a };
+    if b == a {
+        f64::from_bits(a.to_bits() & b.to_bits())
     } else {
-        a
+        m
     }
 }
 
 impl Spread {
-    pub(crate) fn add_run(&mut self, run: u64, lay: &Layout, x: &[f64], bins: usize) {
+    /// Everything of one run but its histogram values: count, min, max,
+    /// final values (and the empty histograms, on the first run).
+    pub(crate) fn add_extremes(&mut self, run: u64, lay: &Layout, x: &[f64]) {
         let n_t = lay.n_t();
         if self.n == 0 {
             self.min = x.to_vec();
             self.max = x.to_vec();
             self.hist = vec![Hist::default(); lay.hist.len() * n_t];
         } else {
-            for i in 0..x.len() {
-                self.min[i] = tmin(self.min[i], x[i]);
-                self.max[i] = tmax(self.max[i], x[i]);
-            }
-        }
-        for (h, &c) in lay.hist.iter().enumerate() {
-            for k in 0..n_t {
-                self.hist[h * n_t + k].add(x[c * n_t + k], bins);
+            for ((mn, mx), &v) in self.min.iter_mut().zip(&mut self.max).zip(x) {
+                *mn = tmin(*mn, v);
+                *mx = tmax(*mx, v);
             }
         }
         self.finals
             .push((run, (0..lay.n_c()).map(|c| x[c * n_t + n_t - 1]).collect()));
         self.n += 1;
+    }
+    fn add_hists(&mut self, lay: &Layout, x: &[f64], bins: usize) {
+        let n_t = lay.n_t();
+        for (h, &c) in lay.hist.iter().enumerate() {
+            let hs = &mut self.hist[h * n_t..(h + 1) * n_t];
+            for (hh, &v) in hs.iter_mut().zip(&x[c * n_t..(c + 1) * n_t]) {
+                hh.add(v, bins);
+            }
+        }
     }
     pub fn merge(&mut self, o: Spread, bins: usize) {
         if o.n > 0 {
@@ -533,6 +721,58 @@ mod tests {
                     assert_eq!(a, m, "bins {bins} case {case} value {i} = {x}");
                     assert!(a.counts.len() <= bins);
                 }
+            }
+        }
+    }
+
+    /// Binning a set of runs at once gives the histograms of adding their
+    /// values one by one, in the slot and after merging slots: zeros, ±0,
+    /// subnormals, constant columns, sign changes, wide magnitudes, one row.
+    #[test]
+    fn binning_at_once_equals_value_by_value() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let cols = 300; // more than one tile
+        for bins in [8usize, 9, 256] {
+            for rows in [1usize, 2, 5, 40] {
+                let buf: Vec<f64> = (0..rows * cols)
+                    .map(|i| {
+                        let j = i % cols;
+                        match j % 8 {
+                            0 => 0.0,
+                            1 => [0.0, -0.0][i % 2],
+                            2 => 5e-324 * (i % 7) as f64,
+                            3 => 2.5,
+                            4 => {
+                                rng.random_range(-1.0..1.0) * 10f64.powi(rng.random_range(-30..30))
+                            }
+                            5 => -(i as f64) * 0.37 + 3.0,
+                            _ => rng.random_range(-5.0..5.0) + j as f64,
+                        }
+                    })
+                    .collect();
+                let built = hists_of_rows(&buf, cols, bins);
+                for j in 0..cols {
+                    let mut h = Hist::default();
+                    for r in 0..rows {
+                        h.add(buf[r * cols + j], bins);
+                    }
+                    assert_eq!(built[j], h, "bins {bins} rows {rows} column {j}");
+                }
+            }
+        }
+    }
+
+    /// tmin/tmax are the minimum and maximum under `f64::total_cmp` for
+    /// the values a run can hold (finite ones, ±0 included).
+    #[test]
+    fn min_max_follow_the_total_order() {
+        let v: [f64; 9] = [-1e300, -1.0, -5e-324, -0.0, 0.0, 5e-324, 1.0, 3.5, 1e300];
+        for a in v {
+            for b in v {
+                let lo = if b.total_cmp(&a).is_lt() { b } else { a };
+                let hi = if b.total_cmp(&a).is_gt() { b } else { a };
+                assert_eq!(tmin(a, b).to_bits(), lo.to_bits(), "min {a} {b}");
+                assert_eq!(tmax(a, b).to_bits(), hi.to_bits(), "max {a} {b}");
             }
         }
     }
