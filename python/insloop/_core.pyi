@@ -167,18 +167,29 @@ def mc_run_batch(
     percentile_bins: int = 256,
     store_runs: bool = False,
     progress: Any | None = None,
-) -> tuple[bytes, dict[str, Any] | None]:
-    """Runs start..stop in the Rust core (GIL released): (batch bytes, stored runs).
+    as_bytes: bool = True,
+) -> tuple[bytes | McBatch, dict[str, Any] | None]:
+    """Runs start..stop in the Rust core (GIL released): (batch, stored runs);
+    the batch is bytes, or an McBatch (kept in the core) with as_bytes=False.
 
     Stored runs: {"run": int array, "t_s", "names", "data": flat (run, channel, time)}.
     progress(n) is called with the runs finished since the last call; Ctrl-C
     (or an exception from progress) stops starting runs and is re-raised."""
 
+class McBatch:
+    """One batch's partial statistics, kept in the core."""
+
+    @property
+    def runs(self) -> tuple[int, int]: ...
+    def to_bytes(self) -> bytes:
+        """The byte form (batch files, Dask)."""
+
 class McAccumulator:
-    """Merges serialised batches (any order) into the statistics of runs 0..n_runs."""
+    """Merges batches (any order) into the statistics of runs 0..n_runs."""
 
     def __init__(self, n_runs: int) -> None: ...
-    def add(self, data: bytes) -> tuple[int, int]: ...
+    def add(self, data: bytes | McBatch) -> tuple[int, int]:
+        """Merge a batch (an McBatch is taken: it cannot be added twice)."""
     @property
     def runs_done(self) -> int: ...
     def missing(self) -> list[tuple[int, int]]: ...

@@ -38,7 +38,7 @@ import xarray as xr
 
 from . import _core
 from .atomic import write_bytes
-from .cf import apply_variables, to_netcdf
+from .cf import cf_units, standard_name, to_netcdf
 from .errors import ConfigError, InputError
 from .names import VARIABLES
 from .scenario_merge import deep_merge
@@ -346,14 +346,16 @@ def monte_carlo(
     else:
         tick = None
 
-    def keep(start: int, stop: int, data: bytes, runs_out: dict | None) -> None:
+    def keep(start: int, stop: int, data: Any, runs_out: dict | None) -> None:
+        # data: bytes (Dask) or an McBatch (local: merged without the byte form).
         if out is not None:
             # Runs first, statistics last: a stats file means the batch is whole.
             if store_runs:
                 ds = _runs_dataset(runs_out or {"run": []}, start, stop)
                 to_netcdf(ds, out / "batches" / _runs_name(start, stop))
             target = out / "batches" / _stats_name(start, stop)
-            _atomic_write_bytes(target, data)
+            raw = data if isinstance(data, bytes) else data.to_bytes()
+            _atomic_write_bytes(target, raw)
             _warn_disk(target, start, stop)
         acc.add(data)
         if store_runs:
@@ -364,7 +366,16 @@ def monte_carlo(
             th = 0 if threads is None else int(threads)
             for start, stop in todo:
                 data, runs_out = _core.mc_run_batch(
-                    kind, config, seed, start, stop, th, percentile_bins, store_runs, tick
+                    kind,
+                    config,
+                    seed,
+                    start,
+                    stop,
+                    th,
+                    percentile_bins,
+                    store_runs,
+                    tick,
+                    as_bytes=False,
                 )
                 keep(start, stop, data, runs_out)
         else:
@@ -507,7 +518,32 @@ def _dataset(
             per_run = xr.concat(parts, dim="run").sortby("run")
             per_run.attrs = {}
             ds = xr.merge([ds, per_run], combine_attrs="override")
-    return apply_variables(ds)
+    return _apply_cf(ds)
+
+
+def _apply_cf(ds: xr.Dataset) -> xr.Dataset:
+    """CF attributes on every variable, in place: what ``cf.apply_variables``
+    sets, through ``ds.variables`` (O(1) per variable; ``ds[name]`` builds a
+    DataArray, O(variables) each, which took ~0.1 s for a Monte Carlo's
+    ~500 variables)."""
+    for name, var in ds.variables.items():
+        attrs = dict(var.attrs)
+        if "units" in attrs:
+            attrs["units"] = cf_units(str(name), str(attrs["units"]))
+        sn = standard_name(str(name))
+        if sn is not None:
+            attrs["standard_name"] = sn
+        var.attrs = attrs
+    if "t_s" in ds.coords:
+        ds.variables["t_s"].attrs.update(
+            {
+                "units": "s",
+                "axis": "T",
+                "standard_name": "time",
+                "long_name": "time since the start of the run",
+            }
+        )
+    return ds
 
 
 def failures_table(ds: xr.Dataset):

@@ -5,7 +5,7 @@
 use crate::convert::dict_to_table;
 use crate::errors::{bad_arg, to_py};
 use insloop_core::montecarlo::{
-    kinds, run_batch_with, serial, Accumulator, BatchConfig, Control, RunKind,
+    kinds, run_batch_with, serial, Accumulator, BatchConfig, BatchStats, Control, RunKind,
 };
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
@@ -17,6 +17,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mc_run_kinds, m)?)?;
     m.add_function(wrap_pyfunction!(mc_run_batch, m)?)?;
     m.add_class::<McAccumulator>()?;
+    m.add_class::<McBatch>()?;
     Ok(())
 }
 
@@ -26,11 +27,39 @@ fn mc_run_kinds() -> Vec<&'static str> {
     kinds::NAMES.to_vec()
 }
 
-/// Run runs `start..stop` of kind `kind` and return (batch bytes, stored runs
-/// or None). `progress(n)` is called with the number of runs finished since
-/// the last call. Ctrl-C stops starting new runs and raises KeyboardInterrupt.
+/// One batch's partial statistics, kept in the core: merged into an
+/// accumulator without the byte form (which `to_bytes` gives for files and
+/// Dask).
+#[pyclass(module = "insloop._core")]
+struct McBatch {
+    inner: Option<BatchStats>,
+    runs: (u64, u64),
+}
+
+#[pymethods]
+impl McBatch {
+    /// The run range (start, stop).
+    #[getter]
+    fn runs(&self) -> (u64, u64) {
+        self.runs
+    }
+    /// The byte form (`McAccumulator.add` takes either).
+    fn to_bytes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
+        let b = self
+            .inner
+            .as_ref()
+            .ok_or_else(|| bad_arg("McBatch: already merged into an accumulator"))?;
+        let bytes = py.detach(|| serial::to_bytes(b));
+        Ok(PyBytes::new(py, &bytes))
+    }
+}
+
+/// Run runs `start..stop` of kind `kind` and return (batch, stored runs or
+/// None); the batch is bytes, or an `McBatch` with `as_bytes=False`.
+/// `progress(n)` is called with the number of runs finished since the last
+/// call. Ctrl-C stops starting new runs and raises KeyboardInterrupt.
 #[pyfunction]
-#[pyo3(signature = (kind, config, seed, start, stop, threads=0, percentile_bins=256, store_runs=false, progress=None))]
+#[pyo3(signature = (kind, config, seed, start, stop, threads=0, percentile_bins=256, store_runs=false, progress=None, as_bytes=true))]
 #[allow(clippy::too_many_arguments)]
 fn mc_run_batch<'py>(
     py: Python<'py>,
@@ -43,7 +72,8 @@ fn mc_run_batch<'py>(
     percentile_bins: usize,
     store_runs: bool,
     progress: Option<Bound<'py, PyAny>>,
-) -> PyResult<(Bound<'py, PyBytes>, Option<Bound<'py, PyDict>>)> {
+    as_bytes: bool,
+) -> PyResult<(Bound<'py, PyAny>, Option<Bound<'py, PyDict>>)> {
     if stop < start {
         return Err(bad_arg(format!("runs: stop ({stop}) < start ({start})")));
     }
@@ -137,8 +167,17 @@ fn mc_run_batch<'py>(
     } else {
         None
     };
-    let bytes = serial::to_bytes(&stats);
-    Ok((PyBytes::new(py, &bytes), runs))
+    if as_bytes {
+        let bytes = py.detach(|| serial::to_bytes(&stats));
+        return Ok((PyBytes::new(py, &bytes).into_any(), runs));
+    }
+    let mut stats = stats;
+    stats.outputs = Vec::new();
+    let batch = McBatch {
+        runs: (stats.runs.start, stats.runs.end),
+        inner: Some(stats),
+    };
+    Ok((Bound::new(py, batch)?.into_any(), runs))
 }
 
 /// Merges serialised batches (any order) into the statistics of runs
@@ -164,9 +203,21 @@ impl McAccumulator {
             inner: Some(Accumulator::new(n_runs)),
         }
     }
-    /// Add one batch (bytes from `mc_run_batch`); returns its run range.
-    fn add(&mut self, py: Python<'_>, data: &[u8]) -> PyResult<(u64, u64)> {
-        let b = py.detach(|| serial::from_bytes(data)).map_err(to_py)?;
+    /// Add one batch (bytes or an `McBatch` from `mc_run_batch`; an McBatch
+    /// is taken, not copied); returns its run range.
+    fn add(&mut self, py: Python<'_>, data: &Bound<'_, PyAny>) -> PyResult<(u64, u64)> {
+        let b = if let Ok(batch) = data.cast::<McBatch>() {
+            batch
+                .borrow_mut()
+                .inner
+                .take()
+                .ok_or_else(|| bad_arg("McBatch: already merged into an accumulator"))?
+        } else {
+            let bytes: &[u8] = data
+                .extract()
+                .map_err(|_| bad_arg("McAccumulator.add: expected bytes or an McBatch"))?;
+            py.detach(|| serial::from_bytes(bytes)).map_err(to_py)?
+        };
         let r = (b.runs.start, b.runs.end);
         let acc = self.get()?;
         py.detach(|| acc.add(b)).map_err(to_py)?;

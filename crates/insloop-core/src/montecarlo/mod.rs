@@ -299,15 +299,23 @@ where
     if let Some(m) = sh.mismatch.into_inner().unwrap_or_else(|e| e.into_inner()) {
         return Err(Error::input(m));
     }
-    let mut spread = Spread::default();
-    for s in sh.slots {
-        spread.merge(
-            s.into_inner()
-                .unwrap_or_else(|e| e.into_inner())
-                .finish(cfg.percentile_bins),
-            cfg.percentile_bins,
-        );
-    }
+    // Each slot bins its buffered runs on its own thread; the merge of the
+    // order-free parts is the same in any grouping.
+    let bins = cfg.percentile_bins;
+    let spread = pool.install(|| {
+        use rayon::prelude::*;
+        sh.slots
+            .into_par_iter()
+            .map(|s| {
+                s.into_inner()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .finish(bins)
+            })
+            .reduce(Spread::default, |mut a, b| {
+                a.merge(b, bins);
+                a
+            })
+    });
     let mut outputs = sh.outputs.into_inner().unwrap_or_else(|e| e.into_inner());
     outputs.sort_by_key(|o| o.0);
     Ok(Some(BatchStats {

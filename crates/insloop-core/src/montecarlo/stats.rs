@@ -396,6 +396,16 @@ impl Hist {
         let (lo, hi) = (la.min(lb), ha.max(hb));
         let k = coarsening(lo, hi, bins);
         let e = e0 + k as i32;
+        if e == self.exp && lo >> k == self.lo && hi >> k == self.hi() {
+            // `o` falls inside this histogram's bins at its width: add its
+            // counts in place (the common case once the ranges have settled).
+            let ko = ((e - o.exp) as u32).min(63);
+            for (i, &n) in o.counts.iter().enumerate() {
+                self.counts[(((o.lo + i as i64) >> ko) - self.lo) as usize] += n;
+            }
+            self.efloor = efloor;
+            return;
+        }
         let (la, ca) = self.rebinned(e);
         let (lb, cb) = o.rebinned(e);
         let lo = la.min(lb);
@@ -670,9 +680,13 @@ impl Spread {
                     self.min[i] = tmin(self.min[i], o.min[i]);
                     self.max[i] = tmax(self.max[i], o.max[i]);
                 }
-                for (h, oh) in self.hist.iter_mut().zip(&o.hist) {
-                    h.merge(oh, bins);
-                }
+                use rayon::prelude::*;
+                // Independent per (channel, time): split across the pool.
+                self.hist
+                    .par_iter_mut()
+                    .zip(o.hist.par_iter())
+                    .with_min_len(4096)
+                    .for_each(|(h, oh)| h.merge(oh, bins));
             }
             self.n += o.n;
         }
