@@ -15,6 +15,13 @@ machine scales both alike):
 - peak RSS of this process.
 
     python benchmarks/montecarlo_loop_speed.py [N_RUNS [DURATION_S]]
+
+The 1000 x 1 h run itself (statistics and percentile histograms on, batches
+of 64, all cores; a few minutes on 2 cores): wall and CPU time, the rate per
+CPU-s against a single 1 h flight, and peak RSS (memory is bounded by the
+batch, not the run count):
+
+    /usr/bin/time -v python benchmarks/montecarlo_loop_speed.py --runs 1000 --duration 3600
 """
 
 from __future__ import annotations
@@ -38,9 +45,56 @@ def cpu_and_wall(fn) -> tuple[float, float]:
     return time.process_time() - c0, time.perf_counter() - w0
 
 
+def big(runs: int, dur: float, threads: int | None) -> None:
+    """One Monte Carlo of `runs` x `dur` s, as a user would run it."""
+    print(f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores")
+    text = (
+        open(scenario_path("thesis-tc"))
+        .read()
+        .replace("duration_s = 1200.0", "duration_s = 3600.0")
+    )
+    cpu_long = cpu_and_wall(lambda: _core.scenario_run(text, "thesis-tc"))[0]
+    single = 3600.0 * HZ / cpu_long
+    done = [0]
+
+    def tick(k: int) -> None:
+        done[0] += k
+        if done[0] % 50 < k:
+            print(f"  {done[0]} runs, {time.perf_counter() - w0:.0f} s", flush=True)
+
+    # The first xarray dataset of a process imports its array back-ends (~1 s).
+    insloop.monte_carlo("thesis-tc", 1, config={"duration_s": 1.0}, threads=1)
+    w0 = time.perf_counter()
+    cpu, wall = cpu_and_wall(
+        lambda: insloop.monte_carlo(
+            "thesis-tc", runs, config={"duration_s": dur}, threads=threads, progress=tick
+        )
+    )
+    steps = runs * dur * HZ
+    print(f"single 1 h flight: {single / 1e6:.3f} M steps per CPU-s")
+    print(
+        f"monte_carlo {runs} x {dur:.0f} s: wall {wall / 60:.2f} min, CPU {cpu:.1f} s,"
+        f" {steps / cpu / 1e6:.3f} M steps per CPU-s = {steps / cpu / single:.2f} x single flight,"
+        f" {steps / wall / 1e6:.3f} M steps per wall-s"
+    )
+    rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(f"peak RSS of this process: {rss_mb:.0f} MB")
+
+
 def main() -> None:
-    n = int(sys.argv[1]) if len(sys.argv) > 1 else 16
-    dur = float(sys.argv[2]) if len(sys.argv) > 2 else 600.0
+    args = sys.argv[1:]
+    if "--runs" in args or "--duration" in args:
+        import argparse
+
+        ap = argparse.ArgumentParser(description="one long Monte Carlo")
+        ap.add_argument("--runs", type=int, default=1000)
+        ap.add_argument("--duration", type=float, default=3600.0)
+        ap.add_argument("--threads", type=int, default=None)
+        a = ap.parse_args(args)
+        big(a.runs, a.duration, a.threads)
+        return
+    n = int(args[0]) if args else 16
+    dur = float(args[1]) if len(args) > 1 else 600.0
     print(f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores")
     text = open(scenario_path("thesis-tc")).read()
 

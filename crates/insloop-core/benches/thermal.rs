@@ -1,7 +1,9 @@
 //! Cost of the thermal stages per IMU step: thermal model, temperature sensor,
 //! temperature-dependent errors (→ SensorPerturbation) and compensation of one
 //! 6-axis sample. Target: at most 20 % on top of the sensor model
-//! (100 ns per 6-axis sample), i.e. about 20 ns per step.
+//! (100 ns per 6-axis sample), i.e. about 20 ns per step. Group `chamber`:
+//! the cost of one unit's chamber calibration
+//! (`cargo bench -p insloop-core --bench thermal -- chamber`).
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use insloop_core::attitude::V3;
@@ -165,9 +167,48 @@ fn bench_thermal(c: &mut Criterion) {
     g.finish();
 }
 
+/// The chamber calibration of one IMU unit (thesis IMU, default chamber: 7
+/// set-points × 3000 s dwell + 6 positions × 60 s at 100 Hz): the noise-free
+/// plan (made once per process and shared), what each run adds (its noise
+/// drawn at the bin rate, and the fit), and the sample-by-sample reference.
+fn bench_chamber(c: &mut Criterion) {
+    use insloop_core::thermal::{
+        fit::fit, run_chamber, run_chamber_with, ChamberConfig, ChamberPlan, ChamberSensor,
+    };
+    let thermal = ThermalConfig::thesis().params("thermal").unwrap();
+    let chamber = ChamberConfig::default().params("chamber").unwrap();
+    let mut g = c.benchmark_group("chamber");
+    g.bench_function("plan (once per process)", |b| {
+        b.iter(|| ChamberPlan::new(&thermal, &chamber).unwrap())
+    });
+    let plan = ChamberPlan::new(&thermal, &chamber).unwrap();
+    let mut run = 0u64;
+    g.bench_function("per run: noise at the bin rate", |b| {
+        b.iter(|| {
+            run += 1;
+            plan.draw(&thermal, &chamber, 1, run)
+        })
+    });
+    let data = run_chamber(&thermal, &chamber, 1, 0).unwrap();
+    g.bench_function("per run: fit", |b| {
+        b.iter(|| fit(black_box(&data), 25.0, chamber.order, false).unwrap())
+    });
+    g.bench_function("reference: sample by sample", |b| {
+        b.iter(|| {
+            run_chamber_with(&thermal, &chamber, ChamberSensor::WhiteSampled, 1, 0).unwrap()
+        })
+    });
+    g.finish();
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(20).measurement_time(std::time::Duration::from_secs(3));
     targets = bench_thermal
 }
-criterion_main!(benches);
+criterion_group! {
+    name = chamber;
+    config = Criterion::default().sample_size(10).measurement_time(std::time::Duration::from_secs(2));
+    targets = bench_chamber
+}
+criterion_main!(benches, chamber);
