@@ -34,7 +34,7 @@ use std::sync::{Mutex, OnceLock};
 use crate::error::{Error, Result};
 use crate::sim::{RunOutput, RunStatus};
 pub use kinds::RunKind;
-pub use stats::{Failure, Hist, Layout, Moments, Spread, HORIZONTAL};
+pub use stats::{Counts, Failure, Hist, Layout, Moments, Spread, HORIZONTAL};
 
 /// Default number of percentile-histogram bins per channel and time.
 pub const DEFAULT_PERCENTILE_BINS: usize = 256;

@@ -127,8 +127,8 @@ pub fn to_bytes(b: &BatchStats) -> Vec<u8> {
         w.i64(i64::from(h.efloor));
         w.i64(h.lo);
         w.u64(h.counts.len() as u64);
-        for c in &h.counts {
-            w.var(u64::from(*c));
+        for c in h.counts.iter() {
+            w.var(u64::from(c));
         }
     }
     w.u64(s.finals.len() as u64);
@@ -213,7 +213,7 @@ pub fn from_bytes(bytes: &[u8]) -> Result<BatchStats> {
         hist.push(Hist {
             exp,
             lo,
-            counts,
+            counts: super::stats::Counts::from_u32(counts),
             efloor,
         });
     }

@@ -266,6 +266,112 @@ fn coarsening(lo: i64, hi: i64, bins: usize) -> u32 {
     k
 }
 
+/// The bin counts of a [`Hist`]: 16-bit while every count fits (any
+/// histogram of at most 65 535 values, e.g. every thread slot and every
+/// batch), 32-bit from the first count that does not — half the memory of
+/// 32-bit counts at 36 001 output times. A count never decreases (coarsening
+/// sums bins), so the width is a function of the counts: equal histograms
+/// have equal representations.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Counts {
+    Narrow(Vec<u16>),
+    Wide(Vec<u32>),
+}
+
+impl Default for Counts {
+    fn default() -> Self {
+        Self::Narrow(Vec::new())
+    }
+}
+
+impl Counts {
+    /// `n` zero counts.
+    pub fn zeros(n: usize) -> Self {
+        Self::Narrow(vec![0; n])
+    }
+    /// From 32-bit counts (narrow when they fit).
+    pub fn from_u32(v: Vec<u32>) -> Self {
+        if v.iter().all(|&c| c <= u32::from(u16::MAX)) {
+            Self::Narrow(v.into_iter().map(|c| c as u16).collect())
+        } else {
+            Self::Wide(v)
+        }
+    }
+    pub fn len(&self) -> usize {
+        match self {
+            Self::Narrow(v) => v.len(),
+            Self::Wide(v) => v.len(),
+        }
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    #[inline]
+    pub fn get(&self, i: usize) -> u32 {
+        match self {
+            Self::Narrow(v) => u32::from(v[i]),
+            Self::Wide(v) => v[i],
+        }
+    }
+    /// The counts in order, as u32.
+    pub fn iter(&self) -> impl Iterator<Item = u32> + '_ {
+        (0..self.len()).map(|i| self.get(i))
+    }
+    fn widen(&mut self) {
+        if let Self::Narrow(v) = self {
+            *self = Self::Wide(v.iter().map(|&c| u32::from(c)).collect());
+        }
+    }
+    /// Count `n` more values in bin `i`.
+    #[inline]
+    pub fn add(&mut self, i: usize, n: u32) {
+        if let Self::Narrow(v) = self {
+            let s = u32::from(v[i]) + n;
+            if s <= u32::from(u16::MAX) {
+                v[i] = s as u16;
+                return;
+            }
+            self.widen();
+        }
+        if let Self::Wide(v) = self {
+            v[i] += n;
+        }
+    }
+    /// Bin `i`'s count, leaving 0.
+    fn take(&mut self, i: usize) -> u32 {
+        match self {
+            Self::Narrow(v) => u32::from(std::mem::take(&mut v[i])),
+            Self::Wide(v) => std::mem::take(&mut v[i]),
+        }
+    }
+    fn truncate(&mut self, n: usize) {
+        match self {
+            Self::Narrow(v) => v.truncate(n),
+            Self::Wide(v) => v.truncate(n),
+        }
+    }
+    /// Grow to `n` bins, new ones (at the end) empty.
+    fn resize(&mut self, n: usize) {
+        match self {
+            Self::Narrow(v) => v.resize(n, 0),
+            Self::Wide(v) => v.resize(n, 0),
+        }
+    }
+    /// Insert `k` empty bins at the front.
+    fn grow_front(&mut self, k: usize) {
+        fn go<T: Copy + Default>(v: &mut Vec<T>, k: usize) {
+            let len = v.len();
+            v.resize(len + k, T::default());
+            v.copy_within(0..len, k);
+            v[..k].fill(T::default());
+        }
+        match self {
+            Self::Narrow(v) => go(v, k),
+            Self::Wide(v) => go(v, k),
+        }
+    }
+}
+
 /// Percentile histogram of one channel at one time: bins of width 2^exp
 /// aligned on the absolute grid k·2^exp, at most `bins` of them. The width
 /// is the smallest power of two (≥ 2^-60·max|x|) for which the values span
@@ -276,7 +382,7 @@ fn coarsening(lo: i64, hi: i64, bins: usize) -> u32 {
 pub struct Hist {
     pub exp: i32,
     pub lo: i64,
-    pub counts: Vec<u32>,
+    pub counts: Counts,
     pub efloor: i32,
 }
 
@@ -285,7 +391,7 @@ impl Default for Hist {
         Self {
             exp: EXP_MIN,
             lo: 0,
-            counts: Vec::new(),
+            counts: Counts::default(),
             efloor: EXP_MIN,
         }
     }
@@ -295,16 +401,16 @@ impl Hist {
     pub fn is_empty(&self) -> bool {
         self.counts.is_empty()
     }
-    fn rebinned(&self, e: i32) -> (i64, Vec<u32>) {
+    fn rebinned(&self, e: i32) -> (i64, Counts) {
         if e <= self.exp || self.counts.is_empty() {
             return (self.lo, self.counts.clone());
         }
         let k = ((e - self.exp) as u32).min(63);
         let lo = self.lo >> k;
         let hi = (self.lo + self.counts.len() as i64 - 1) >> k;
-        let mut c = vec![0u32; (hi - lo + 1) as usize];
+        let mut c = Counts::zeros((hi - lo + 1) as usize);
         for (i, n) in self.counts.iter().enumerate() {
-            c[(((self.lo + i as i64) >> k) - lo) as usize] += n;
+            c.add((((self.lo + i as i64) >> k) - lo) as usize, n);
         }
         (lo, c)
     }
@@ -319,7 +425,7 @@ impl Hist {
             // value falls inside the current span.
             let i = bin_index(x, self.exp) - self.lo;
             if (0..self.counts.len() as i64).contains(&i) {
-                self.counts[i as usize] += 1;
+                self.counts.add(i as usize, 1);
                 self.efloor = self.efloor.max(ef);
                 return;
             }
@@ -336,7 +442,7 @@ impl Hist {
             *self = Hist {
                 exp: ef,
                 lo: ob,
-                counts: vec![1],
+                counts: Counts::Narrow(vec![1]),
                 efloor: ef,
             };
             return;
@@ -355,8 +461,9 @@ impl Hist {
             let new_lo = self.lo >> k;
             let new_len = ((self.hi() >> k) - new_lo + 1) as usize;
             for i in 0..self.counts.len() {
-                let n = std::mem::take(&mut self.counts[i]);
-                self.counts[(((self.lo + i as i64) >> k) - new_lo) as usize] += n;
+                let n = self.counts.take(i);
+                self.counts
+                    .add((((self.lo + i as i64) >> k) - new_lo) as usize, n);
             }
             self.counts.truncate(new_len);
             self.lo = new_lo;
@@ -364,16 +471,13 @@ impl Hist {
         }
         let b = if e <= ef { ob } else { shift(ob, ef, e) };
         if b < self.lo {
-            let (grow, len) = ((self.lo - b) as usize, self.counts.len());
-            self.counts.resize(len + grow, 0);
-            self.counts.copy_within(0..len, grow);
-            self.counts[..grow].fill(0);
+            self.counts.grow_front((self.lo - b) as usize);
             self.lo = b;
         } else if b > self.hi() {
             let len = (b - self.lo + 1) as usize;
-            self.counts.resize(len, 0);
+            self.counts.resize(len);
         }
-        self.counts[(b - self.lo) as usize] += 1;
+        self.counts.add((b - self.lo) as usize, 1);
         self.efloor = efloor;
     }
     pub fn merge(&mut self, o: &Hist, bins: usize) {
@@ -400,8 +504,9 @@ impl Hist {
             // `o` falls inside this histogram's bins at its width: add its
             // counts in place (the common case once the ranges have settled).
             let ko = ((e - o.exp) as u32).min(63);
-            for (i, &n) in o.counts.iter().enumerate() {
-                self.counts[(((o.lo + i as i64) >> ko) - self.lo) as usize] += n;
+            for (i, n) in o.counts.iter().enumerate() {
+                self.counts
+                    .add((((o.lo + i as i64) >> ko) - self.lo) as usize, n);
             }
             self.efloor = efloor;
             return;
@@ -410,12 +515,12 @@ impl Hist {
         let (lb, cb) = o.rebinned(e);
         let lo = la.min(lb);
         let hi = (la + ca.len() as i64 - 1).max(lb + cb.len() as i64 - 1);
-        let mut c = vec![0u32; (hi - lo + 1) as usize];
+        let mut c = Counts::zeros((hi - lo + 1) as usize);
         for (i, n) in ca.iter().enumerate() {
-            c[(la - lo) as usize + i] += n;
+            c.add((la - lo) as usize + i, n);
         }
         for (i, n) in cb.iter().enumerate() {
-            c[(lb - lo) as usize + i] += n;
+            c.add((lb - lo) as usize + i, n);
         }
         *self = Hist {
             exp: e,
@@ -439,7 +544,7 @@ impl Hist {
     fn order_stat(&self, i: u64, min: f64, max: f64) -> f64 {
         let w = self.width();
         let mut cum = 0u64;
-        for (j, &c) in self.counts.iter().enumerate() {
+        for (j, c) in self.counts.iter().enumerate() {
             let c = u64::from(c);
             if i < cum + c {
                 let a = (self.lo + j as i64) as f64 * w;
@@ -519,14 +624,14 @@ pub(crate) fn hists_of_rows(buf: &[f64], cols: usize, bins: usize) -> Vec<Hist> 
             out.push(Hist {
                 exp: efloor + k as i32,
                 lo: l,
-                counts: vec![0; (h - l + 1) as usize],
+                counts: Counts::zeros((h - l + 1) as usize),
                 efloor,
             });
         }
         for r in 0..rows {
             let row = &buf[r * cols + j0..r * cols + j0 + w];
             for (h, &v) in out[first..].iter_mut().zip(row) {
-                h.counts[(bin_index(v, h.exp) - h.lo) as usize] += 1;
+                h.counts.add((bin_index(v, h.exp) - h.lo) as usize, 1);
             }
         }
     }
@@ -728,7 +833,7 @@ mod tests {
                     let one = Hist {
                         exp: e,
                         lo: bin_index(x, e),
-                        counts: vec![1],
+                        counts: Counts::Narrow(vec![1]),
                         efloor: e,
                     };
                     m.merge(&one, bins);
@@ -789,6 +894,46 @@ mod tests {
                 assert_eq!(tmax(a, b).to_bits(), hi.to_bits(), "max {a} {b}");
             }
         }
+    }
+
+    /// Counts switch from 16 to 32 bits at the first count above 65 535,
+    /// whether it is reached by adding, merging or binning at once, and
+    /// the histogram is the same either way (and after a byte round trip).
+    #[test]
+    fn counts_widen_past_u16_alike_on_every_path() {
+        let bins = 16;
+        let n = 40_000usize;
+        let vals = |k: usize| {
+            (0..k)
+                .map(|i| if i % 10 == 0 { 3.0 } else { 0.25 })
+                .collect::<Vec<f64>>()
+        };
+        let mut added = Hist::default();
+        for &x in &vals(2 * n) {
+            added.add(x, bins);
+        }
+        let mut half = Hist::default();
+        for &x in &vals(n) {
+            half.add(x, bins);
+        }
+        assert!(matches!(half.counts, Counts::Narrow(_)));
+        let mut merged = half.clone();
+        merged.merge(&half, bins);
+        let at_once = hists_of_rows(&vals(2 * n), 1, bins).remove(0);
+        assert!(
+            matches!(added.counts, Counts::Wide(_)),
+            "{:?}",
+            added.counts.iter().max()
+        );
+        assert_eq!(
+            added.counts.iter().map(u64::from).sum::<u64>(),
+            2 * n as u64
+        );
+        assert_eq!(merged, added);
+        assert_eq!(at_once, added);
+        let one = |h: &Hist| Counts::from_u32(h.counts.iter().collect());
+        assert_eq!(one(&added), added.counts);
+        assert_eq!(one(&half), half.counts);
     }
 
     #[test]
