@@ -194,9 +194,7 @@ fn bench_chamber(c: &mut Criterion) {
         b.iter(|| fit(black_box(&data), 25.0, chamber.order, false).unwrap())
     });
     g.bench_function("reference: sample by sample", |b| {
-        b.iter(|| {
-            run_chamber_with(&thermal, &chamber, ChamberSensor::WhiteSampled, 1, 0).unwrap()
-        })
+        b.iter(|| run_chamber_with(&thermal, &chamber, ChamberSensor::WhiteSampled, 1, 0).unwrap())
     });
     g.finish();
 }
