@@ -266,42 +266,52 @@ fn coarsening(lo: i64, hi: i64, bins: usize) -> u32 {
     k
 }
 
-/// The bin counts of a [`Hist`]: 16-bit while every count fits (any
-/// histogram of at most 65 535 values, e.g. every thread slot and every
-/// batch), 32-bit from the first count that does not — half the memory of
-/// 32-bit counts at 36 001 output times. A count never decreases (coarsening
-/// sums bins), so the width is a function of the counts: equal histograms
-/// have equal representations.
+/// The bin counts of a [`Hist`], in the narrowest unsigned width that holds
+/// the largest: 8 bits (≤ 255: every histogram of a thread slot or batch of
+/// up to 255 runs), 16 bits (≤ 65 535), else 32 — a quarter of the memory of
+/// 32-bit counts for a slot at 36 001 output times. A width only grows, at
+/// the first count that overflows it, and a count never decreases
+/// (coarsening sums bins), so the width is a function of the counts: equal
+/// histograms have equal representations.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Counts {
-    Narrow(Vec<u16>),
-    Wide(Vec<u32>),
+    U8(Vec<u8>),
+    U16(Vec<u16>),
+    U32(Vec<u32>),
 }
 
 impl Default for Counts {
     fn default() -> Self {
-        Self::Narrow(Vec::new())
+        Self::U8(Vec::new())
     }
+}
+
+/// `$f` applied to the count vector, whatever its width.
+macro_rules! each {
+    ($c:expr, $v:ident => $f:expr) => {
+        match $c {
+            Counts::U8($v) => $f,
+            Counts::U16($v) => $f,
+            Counts::U32($v) => $f,
+        }
+    };
 }
 
 impl Counts {
     /// `n` zero counts.
     pub fn zeros(n: usize) -> Self {
-        Self::Narrow(vec![0; n])
+        Self::U8(vec![0; n])
     }
-    /// From 32-bit counts (narrow when they fit).
+    /// From 32-bit counts, in the narrowest width that holds them.
     pub fn from_u32(v: Vec<u32>) -> Self {
-        if v.iter().all(|&c| c <= u32::from(u16::MAX)) {
-            Self::Narrow(v.into_iter().map(|c| c as u16).collect())
-        } else {
-            Self::Wide(v)
+        match v.iter().max().copied().unwrap_or(0) {
+            m if m <= u32::from(u8::MAX) => Self::U8(v.into_iter().map(|c| c as u8).collect()),
+            m if m <= u32::from(u16::MAX) => Self::U16(v.into_iter().map(|c| c as u16).collect()),
+            _ => Self::U32(v),
         }
     }
     pub fn len(&self) -> usize {
-        match self {
-            Self::Narrow(v) => v.len(),
-            Self::Wide(v) => v.len(),
-        }
+        each!(self, v => v.len())
     }
     pub fn is_empty(&self) -> bool {
         self.len() == 0
@@ -309,66 +319,60 @@ impl Counts {
     #[inline]
     pub fn get(&self, i: usize) -> u32 {
         match self {
-            Self::Narrow(v) => u32::from(v[i]),
-            Self::Wide(v) => v[i],
+            Self::U8(v) => u32::from(v[i]),
+            Self::U16(v) => u32::from(v[i]),
+            Self::U32(v) => v[i],
         }
     }
     /// The counts in order, as u32.
     pub fn iter(&self) -> impl Iterator<Item = u32> + '_ {
         (0..self.len()).map(|i| self.get(i))
     }
-    fn widen(&mut self) {
-        if let Self::Narrow(v) = self {
-            *self = Self::Wide(v.iter().map(|&c| u32::from(c)).collect());
-        }
-    }
     /// Count `n` more values in bin `i`.
     #[inline]
     pub fn add(&mut self, i: usize, n: u32) {
-        if let Self::Narrow(v) = self {
-            let s = u32::from(v[i]) + n;
-            if s <= u32::from(u16::MAX) {
-                v[i] = s as u16;
-                return;
-            }
-            self.widen();
-        }
-        if let Self::Wide(v) = self {
-            v[i] += n;
+        match self {
+            Self::U8(v) => match u8::try_from(u32::from(v[i]) + n) {
+                Ok(s) => v[i] = s,
+                Err(_) => {
+                    *self = Self::U16(v.iter().map(|&c| u16::from(c)).collect());
+                    self.add(i, n);
+                }
+            },
+            Self::U16(v) => match u16::try_from(u32::from(v[i]) + n) {
+                Ok(s) => v[i] = s,
+                Err(_) => {
+                    let mut w: Vec<u32> = v.iter().map(|&c| u32::from(c)).collect();
+                    w[i] += n;
+                    *self = Self::U32(w);
+                }
+            },
+            Self::U32(v) => v[i] += n,
         }
     }
     /// Bin `i`'s count, leaving 0.
     fn take(&mut self, i: usize) -> u32 {
         match self {
-            Self::Narrow(v) => u32::from(std::mem::take(&mut v[i])),
-            Self::Wide(v) => std::mem::take(&mut v[i]),
+            Self::U8(v) => u32::from(std::mem::take(&mut v[i])),
+            Self::U16(v) => u32::from(std::mem::take(&mut v[i])),
+            Self::U32(v) => std::mem::take(&mut v[i]),
         }
     }
     fn truncate(&mut self, n: usize) {
-        match self {
-            Self::Narrow(v) => v.truncate(n),
-            Self::Wide(v) => v.truncate(n),
-        }
+        each!(self, v => v.truncate(n))
     }
     /// Grow to `n` bins, new ones (at the end) empty.
     fn resize(&mut self, n: usize) {
-        match self {
-            Self::Narrow(v) => v.resize(n, 0),
-            Self::Wide(v) => v.resize(n, 0),
-        }
+        each!(self, v => v.resize(n, 0))
     }
     /// Insert `k` empty bins at the front.
     fn grow_front(&mut self, k: usize) {
-        fn go<T: Copy + Default>(v: &mut Vec<T>, k: usize) {
+        each!(self, v => {
             let len = v.len();
-            v.resize(len + k, T::default());
+            v.resize(len + k, 0);
             v.copy_within(0..len, k);
-            v[..k].fill(T::default());
-        }
-        match self {
-            Self::Narrow(v) => go(v, k),
-            Self::Wide(v) => go(v, k),
-        }
+            v[..k].fill(0);
+        })
     }
 }
 
@@ -442,7 +446,7 @@ impl Hist {
             *self = Hist {
                 exp: ef,
                 lo: ob,
-                counts: Counts::Narrow(vec![1]),
+                counts: Counts::U8(vec![1]),
                 efloor: ef,
             };
             return;
@@ -833,7 +837,7 @@ mod tests {
                     let one = Hist {
                         exp: e,
                         lo: bin_index(x, e),
-                        counts: Counts::Narrow(vec![1]),
+                        counts: Counts::U8(vec![1]),
                         efloor: e,
                     };
                     m.merge(&one, bins);
@@ -896,44 +900,47 @@ mod tests {
         }
     }
 
-    /// Counts switch from 16 to 32 bits at the first count above 65 535,
-    /// whether it is reached by adding, merging or binning at once, and
-    /// the histogram is the same either way (and after a byte round trip).
+    /// Counts widen 8 → 16 → 32 bits at the first count above 255 and
+    /// 65 535, whether it is reached by adding, merging or binning at once,
+    /// and the histogram is the same either way (and from 32-bit counts).
     #[test]
-    fn counts_widen_past_u16_alike_on_every_path() {
+    fn counts_widen_alike_on_every_path() {
         let bins = 16;
-        let n = 40_000usize;
+        // 90 % of the values in one bin.
         let vals = |k: usize| {
             (0..k)
                 .map(|i| if i % 10 == 0 { 3.0 } else { 0.25 })
                 .collect::<Vec<f64>>()
         };
-        let mut added = Hist::default();
-        for &x in &vals(2 * n) {
-            added.add(x, bins);
+        for (n, wide) in [(200usize, 1), (40_000, 2)] {
+            let mut added = Hist::default();
+            for &x in &vals(2 * n) {
+                added.add(x, bins);
+            }
+            let mut half = Hist::default();
+            for &x in &vals(n) {
+                half.add(x, bins);
+            }
+            let width = |c: &Counts| match c {
+                Counts::U8(_) => 0,
+                Counts::U16(_) => 1,
+                Counts::U32(_) => 2,
+            };
+            assert_eq!(width(&half.counts), wide - 1, "n = {n}");
+            assert_eq!(width(&added.counts), wide, "n = {n}");
+            let mut merged = half.clone();
+            merged.merge(&half, bins);
+            let at_once = hists_of_rows(&vals(2 * n), 1, bins).remove(0);
+            assert_eq!(
+                added.counts.iter().map(u64::from).sum::<u64>(),
+                2 * n as u64
+            );
+            assert_eq!(merged, added);
+            assert_eq!(at_once, added);
+            let from32 = |h: &Hist| Counts::from_u32(h.counts.iter().collect());
+            assert_eq!(from32(&added), added.counts);
+            assert_eq!(from32(&half), half.counts);
         }
-        let mut half = Hist::default();
-        for &x in &vals(n) {
-            half.add(x, bins);
-        }
-        assert!(matches!(half.counts, Counts::Narrow(_)));
-        let mut merged = half.clone();
-        merged.merge(&half, bins);
-        let at_once = hists_of_rows(&vals(2 * n), 1, bins).remove(0);
-        assert!(
-            matches!(added.counts, Counts::Wide(_)),
-            "{:?}",
-            added.counts.iter().max()
-        );
-        assert_eq!(
-            added.counts.iter().map(u64::from).sum::<u64>(),
-            2 * n as u64
-        );
-        assert_eq!(merged, added);
-        assert_eq!(at_once, added);
-        let one = |h: &Hist| Counts::from_u32(h.counts.iter().collect());
-        assert_eq!(one(&added), added.counts);
-        assert_eq!(one(&half), half.counts);
     }
 
     #[test]
