@@ -29,7 +29,7 @@ use std::collections::BTreeMap;
 use std::ops::Range;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::{Mutex, OnceLock};
+use std::sync::{Arc, Mutex, OnceLock};
 
 use crate::error::{Error, Result};
 use crate::sim::{RunOutput, RunStatus};
@@ -229,6 +229,27 @@ where
     }
 }
 
+/// The worker pool of `threads` threads (0 = all cores), made once per
+/// process and reused by every batch: the same threads, so the allocator's
+/// per-thread arenas are reused too (a new pool per batch spread a long
+/// Monte Carlo's buffers over ever more arenas, and the resident memory
+/// crept up with the number of batches).
+fn pool(threads: usize) -> Result<Arc<rayon::ThreadPool>> {
+    static POOLS: Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>> = Mutex::new(Vec::new());
+    let mut pools = POOLS.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, p)) = pools.iter().find(|(n, _)| *n == threads) {
+        return Ok(Arc::clone(p));
+    }
+    let p = Arc::new(
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|e| Error::config("threads", e.to_string()))?,
+    );
+    pools.push((threads, Arc::clone(&p)));
+    Ok(p)
+}
+
 /// Run `f` for every run index in `runs` and return their partial statistics.
 pub fn run_batch<F>(f: F, runs: Range<u64>, cfg: &BatchConfig) -> Result<BatchStats>
 where
@@ -261,10 +282,7 @@ where
             format!("empty range {}..{}", runs.start, runs.end),
         ));
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(cfg.threads)
-        .build()
-        .map_err(|e| Error::config("threads", e.to_string()))?;
+    let pool = pool(cfg.threads)?;
     let sh = Shared {
         f: &f,
         cfg,
