@@ -29,12 +29,12 @@ use std::collections::BTreeMap;
 use std::ops::Range;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::{Mutex, OnceLock};
+use std::sync::{Arc, Mutex, OnceLock};
 
 use crate::error::{Error, Result};
 use crate::sim::{RunOutput, RunStatus};
 pub use kinds::RunKind;
-pub use stats::{Failure, Hist, Layout, Moments, Spread, HORIZONTAL};
+pub use stats::{Counts, Failure, Hist, Layout, Moments, Spread, HORIZONTAL};
 
 /// Default number of percentile-histogram bins per channel and time.
 pub const DEFAULT_PERCENTILE_BINS: usize = 256;
@@ -133,7 +133,7 @@ struct Shared<'a, F> {
     ctl: Control<'a>,
     layout: OnceLock<Layout>,
     mismatch: Mutex<Option<String>>,
-    slots: Vec<Mutex<Spread>>,
+    slots: Vec<Mutex<stats::Slot>>,
     outputs: Mutex<Vec<(u64, RunOutput)>>,
     cancelled: AtomicBool,
 }
@@ -142,12 +142,12 @@ impl<F> Shared<'_, F>
 where
     F: Fn(u64) -> Result<RunOutput> + Sync,
 {
-    fn slot(&self) -> std::sync::MutexGuard<'_, Spread> {
+    fn slot(&self) -> std::sync::MutexGuard<'_, stats::Slot> {
         let i = rayon::current_thread_index().unwrap_or(0) % self.slots.len();
         self.slots[i].lock().unwrap_or_else(|e| e.into_inner())
     }
     fn fail(&self, run: u64, kind: &str, reason: String) {
-        self.slot().failures.push(Failure {
+        self.slot().spread.failures.push(Failure {
             run,
             seed: self.cfg.seed,
             kind: kind.to_string(),
@@ -203,7 +203,7 @@ where
                                     .unwrap_or_else(|e| e.into_inner())
                                     .push((run, out));
                             }
-                            Moments::leaf(&x)
+                            Moments::leaf_owned(x)
                         }
                     }
                 },
@@ -227,6 +227,27 @@ where
         );
         Moments::merge(a, b)
     }
+}
+
+/// The worker pool of `threads` threads (0 = all cores), made once per
+/// process and reused by every batch: the same threads, so the allocator's
+/// per-thread arenas are reused too (a new pool per batch spread a long
+/// Monte Carlo's buffers over ever more arenas, and the resident memory
+/// crept up with the number of batches).
+fn pool(threads: usize) -> Result<Arc<rayon::ThreadPool>> {
+    static POOLS: Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>> = Mutex::new(Vec::new());
+    let mut pools = POOLS.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, p)) = pools.iter().find(|(n, _)| *n == threads) {
+        return Ok(Arc::clone(p));
+    }
+    let p = Arc::new(
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|e| Error::config("threads", e.to_string()))?,
+    );
+    pools.push((threads, Arc::clone(&p)));
+    Ok(p)
 }
 
 /// Run `f` for every run index in `runs` and return their partial statistics.
@@ -261,10 +282,7 @@ where
             format!("empty range {}..{}", runs.start, runs.end),
         ));
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(cfg.threads)
-        .build()
-        .map_err(|e| Error::config("threads", e.to_string()))?;
+    let pool = pool(cfg.threads)?;
     let sh = Shared {
         f: &f,
         cfg,
@@ -272,7 +290,7 @@ where
         layout: OnceLock::new(),
         mismatch: Mutex::new(None),
         slots: (0..pool.current_num_threads().max(1))
-            .map(|_| Mutex::new(Spread::default()))
+            .map(|_| Mutex::new(stats::Slot::default()))
             .collect(),
         outputs: Mutex::new(Vec::new()),
         cancelled: AtomicBool::new(false),
@@ -282,10 +300,14 @@ where
         use rayon::prelude::*;
         parts
             .par_iter()
-            .map(|&(start, level)| Block {
-                start,
-                level,
-                moments: sh.block(start, level),
+            .map(|&(start, level)| {
+                let mut moments = sh.block(start, level);
+                moments.materialise();
+                Block {
+                    start,
+                    level,
+                    moments,
+                }
             })
             .collect()
     });
@@ -295,13 +317,23 @@ where
     if let Some(m) = sh.mismatch.into_inner().unwrap_or_else(|e| e.into_inner()) {
         return Err(Error::input(m));
     }
-    let mut spread = Spread::default();
-    for s in sh.slots {
-        spread.merge(
-            s.into_inner().unwrap_or_else(|e| e.into_inner()),
-            cfg.percentile_bins,
-        );
-    }
+    // Each slot bins its buffered runs on its own thread; the merge of the
+    // order-free parts is the same in any grouping.
+    let bins = cfg.percentile_bins;
+    let spread = pool.install(|| {
+        use rayon::prelude::*;
+        sh.slots
+            .into_par_iter()
+            .map(|s| {
+                s.into_inner()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .finish(bins)
+            })
+            .reduce(Spread::default, |mut a, b| {
+                a.merge(b, bins);
+                a
+            })
+    });
     let mut outputs = sh.outputs.into_inner().unwrap_or_else(|e| e.into_inner());
     outputs.sort_by_key(|o| o.0);
     Ok(Some(BatchStats {

@@ -105,15 +105,30 @@ pub struct Moments {
 
 impl Moments {
     pub fn leaf(x: &[f64]) -> Self {
+        Self::leaf_owned(x.to_vec())
+    }
+    /// The moments of one run, taking its values. M2 = 0 is left implicit
+    /// (an empty `m2`) until [`Moments::materialise`]: a leaf is merged at
+    /// once, and a merge with an implicit zero gives the same bits.
+    pub fn leaf_owned(x: Vec<f64>) -> Self {
         Self {
             n: 1,
-            mean: x.to_vec(),
-            m2: vec![0.0; x.len()],
+            mean: x,
+            m2: Vec::new(),
+        }
+    }
+    /// Write out an implicit M2 = 0 (every `Moments` outside a batch has
+    /// its full vectors).
+    pub fn materialise(&mut self) {
+        if self.n > 0 && self.m2.is_empty() {
+            self.m2 = vec![0.0; self.mean.len()];
         }
     }
     /// Chan–Golub–LeVeque merge of `a` (lower run indices) and `b`:
-    /// δ = x̄_b − x̄_a, x̄ = x̄_a + δ·n_b/n, M2 = M2_a + M2_b + δ²·n_a·n_b/n.
-    /// An empty side returns the other unchanged (bit-exact identity).
+    /// δ = x̄_b − x̄_a, x̄ = x̄_a + δ·n_b/n, M2 = M2_a + (M2_b + δ²·n_a·n_b/n).
+    /// An empty side returns the other unchanged (bit-exact identity). An
+    /// implicit M2 = 0 (a leaf) drops its term: 0 + y = y exactly for y ≥ 0,
+    /// so the bits are those of the explicit zeros.
     pub fn merge(a: Moments, b: Moments) -> Moments {
         if a.n == 0 {
             return b;
@@ -127,12 +142,47 @@ impl Moments {
         let wb = nb / nf;
         let wab = na * nb / nf;
         let mut mean = a.mean;
-        let mut m2 = a.m2;
-        for i in 0..mean.len() {
-            let d = b.mean[i] - mean[i];
-            mean[i] += d * wb;
-            m2[i] += b.m2[i] + d * d * wab;
-        }
+        let (a_m2, b_m2) = (a.m2, b.m2);
+        // One loop per case, each a straight pass the compiler vectorises.
+        let mean_b = &b.mean[..mean.len()];
+        let m2 = match (a_m2.is_empty(), b_m2.is_empty()) {
+            (true, true) => {
+                let mut m2 = vec![0.0; mean.len()];
+                for ((m, q), &xb) in mean.iter_mut().zip(&mut m2).zip(mean_b) {
+                    let d = xb - *m;
+                    *m += d * wb;
+                    *q = d * d * wab;
+                }
+                m2
+            }
+            (true, false) => {
+                let mut m2 = b_m2;
+                for ((m, q), &xb) in mean.iter_mut().zip(&mut m2).zip(mean_b) {
+                    let d = xb - *m;
+                    *m += d * wb;
+                    *q += d * d * wab;
+                }
+                m2
+            }
+            (false, true) => {
+                let mut m2 = a_m2;
+                for ((m, q), &xb) in mean.iter_mut().zip(&mut m2).zip(mean_b) {
+                    let d = xb - *m;
+                    *m += d * wb;
+                    *q += d * d * wab;
+                }
+                m2
+            }
+            (false, false) => {
+                let mut m2 = a_m2;
+                for (((m, q), &xb), &qb) in mean.iter_mut().zip(&mut m2).zip(mean_b).zip(&b_m2) {
+                    let d = xb - *m;
+                    *m += d * wb;
+                    *q += qb + d * d * wab;
+                }
+                m2
+            }
+        };
         Moments { n, mean, m2 }
     }
 }
@@ -216,6 +266,116 @@ fn coarsening(lo: i64, hi: i64, bins: usize) -> u32 {
     k
 }
 
+/// The bin counts of a [`Hist`], in the narrowest unsigned width that holds
+/// the largest: 8 bits (≤ 255: every histogram of a thread slot or batch of
+/// up to 255 runs), 16 bits (≤ 65 535), else 32 — a quarter of the memory of
+/// 32-bit counts for a slot at 36 001 output times. A width only grows, at
+/// the first count that overflows it, and a count never decreases
+/// (coarsening sums bins), so the width is a function of the counts: equal
+/// histograms have equal representations.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Counts {
+    U8(Vec<u8>),
+    U16(Vec<u16>),
+    U32(Vec<u32>),
+}
+
+impl Default for Counts {
+    fn default() -> Self {
+        Self::U8(Vec::new())
+    }
+}
+
+/// `$f` applied to the count vector, whatever its width.
+macro_rules! each {
+    ($c:expr, $v:ident => $f:expr) => {
+        match $c {
+            Counts::U8($v) => $f,
+            Counts::U16($v) => $f,
+            Counts::U32($v) => $f,
+        }
+    };
+}
+
+impl Counts {
+    /// `n` zero counts.
+    pub fn zeros(n: usize) -> Self {
+        Self::U8(vec![0; n])
+    }
+    /// From 32-bit counts, in the narrowest width that holds them.
+    pub fn from_u32(v: Vec<u32>) -> Self {
+        match v.iter().max().copied().unwrap_or(0) {
+            m if m <= u32::from(u8::MAX) => Self::U8(v.into_iter().map(|c| c as u8).collect()),
+            m if m <= u32::from(u16::MAX) => Self::U16(v.into_iter().map(|c| c as u16).collect()),
+            _ => Self::U32(v),
+        }
+    }
+    pub fn len(&self) -> usize {
+        each!(self, v => v.len())
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    #[inline]
+    pub fn get(&self, i: usize) -> u32 {
+        match self {
+            Self::U8(v) => u32::from(v[i]),
+            Self::U16(v) => u32::from(v[i]),
+            Self::U32(v) => v[i],
+        }
+    }
+    /// The counts in order, as u32.
+    pub fn iter(&self) -> impl Iterator<Item = u32> + '_ {
+        (0..self.len()).map(|i| self.get(i))
+    }
+    /// Count `n` more values in bin `i`.
+    #[inline]
+    pub fn add(&mut self, i: usize, n: u32) {
+        match self {
+            Self::U8(v) => match u8::try_from(u32::from(v[i]) + n) {
+                Ok(s) => v[i] = s,
+                Err(_) => {
+                    *self = Self::U16(v.iter().map(|&c| u16::from(c)).collect());
+                    self.add(i, n);
+                }
+            },
+            Self::U16(v) => match u16::try_from(u32::from(v[i]) + n) {
+                Ok(s) => v[i] = s,
+                Err(_) => {
+                    let mut w: Vec<u32> = v.iter().map(|&c| u32::from(c)).collect();
+                    w[i] += n;
+                    *self = Self::U32(w);
+                }
+            },
+            Self::U32(v) => v[i] += n,
+        }
+    }
+    /// Bin `i`'s count, leaving 0.
+    fn take(&mut self, i: usize) -> u32 {
+        match self {
+            Self::U8(v) => u32::from(std::mem::take(&mut v[i])),
+            Self::U16(v) => u32::from(std::mem::take(&mut v[i])),
+            Self::U32(v) => std::mem::take(&mut v[i]),
+        }
+    }
+    fn truncate(&mut self, n: usize) {
+        each!(self, v => v.truncate(n))
+    }
+    /// Grow to `n` bins, new ones (at the end) empty.
+    fn resize(&mut self, n: usize) {
+        each!(self, v => v.resize(n, 0))
+    }
+    /// Insert `k` empty bins at the front.
+    fn grow_front(&mut self, k: usize) {
+        each!(self, v => {
+            let len = v.len();
+            v.resize(len + k, 0);
+            v.copy_within(0..len, k);
+            v[..k].fill(0);
+        })
+    }
+}
+
 /// Percentile histogram of one channel at one time: bins of width 2^exp
 /// aligned on the absolute grid k·2^exp, at most `bins` of them. The width
 /// is the smallest power of two (≥ 2^-60·max|x|) for which the values span
@@ -226,7 +386,7 @@ fn coarsening(lo: i64, hi: i64, bins: usize) -> u32 {
 pub struct Hist {
     pub exp: i32,
     pub lo: i64,
-    pub counts: Vec<u32>,
+    pub counts: Counts,
     pub efloor: i32,
 }
 
@@ -235,7 +395,7 @@ impl Default for Hist {
         Self {
             exp: EXP_MIN,
             lo: 0,
-            counts: Vec::new(),
+            counts: Counts::default(),
             efloor: EXP_MIN,
         }
     }
@@ -245,16 +405,16 @@ impl Hist {
     pub fn is_empty(&self) -> bool {
         self.counts.is_empty()
     }
-    fn rebinned(&self, e: i32) -> (i64, Vec<u32>) {
+    fn rebinned(&self, e: i32) -> (i64, Counts) {
         if e <= self.exp || self.counts.is_empty() {
             return (self.lo, self.counts.clone());
         }
         let k = ((e - self.exp) as u32).min(63);
         let lo = self.lo >> k;
         let hi = (self.lo + self.counts.len() as i64 - 1) >> k;
-        let mut c = vec![0u32; (hi - lo + 1) as usize];
+        let mut c = Counts::zeros((hi - lo + 1) as usize);
         for (i, n) in self.counts.iter().enumerate() {
-            c[(((self.lo + i as i64) >> k) - lo) as usize] += n;
+            c.add((((self.lo + i as i64) >> k) - lo) as usize, n);
         }
         (lo, c)
     }
@@ -269,7 +429,7 @@ impl Hist {
             // value falls inside the current span.
             let i = bin_index(x, self.exp) - self.lo;
             if (0..self.counts.len() as i64).contains(&i) {
-                self.counts[i as usize] += 1;
+                self.counts.add(i as usize, 1);
                 self.efloor = self.efloor.max(ef);
                 return;
             }
@@ -286,7 +446,7 @@ impl Hist {
             *self = Hist {
                 exp: ef,
                 lo: ob,
-                counts: vec![1],
+                counts: Counts::U8(vec![1]),
                 efloor: ef,
             };
             return;
@@ -305,8 +465,9 @@ impl Hist {
             let new_lo = self.lo >> k;
             let new_len = ((self.hi() >> k) - new_lo + 1) as usize;
             for i in 0..self.counts.len() {
-                let n = std::mem::take(&mut self.counts[i]);
-                self.counts[(((self.lo + i as i64) >> k) - new_lo) as usize] += n;
+                let n = self.counts.take(i);
+                self.counts
+                    .add((((self.lo + i as i64) >> k) - new_lo) as usize, n);
             }
             self.counts.truncate(new_len);
             self.lo = new_lo;
@@ -314,16 +475,13 @@ impl Hist {
         }
         let b = if e <= ef { ob } else { shift(ob, ef, e) };
         if b < self.lo {
-            let (grow, len) = ((self.lo - b) as usize, self.counts.len());
-            self.counts.resize(len + grow, 0);
-            self.counts.copy_within(0..len, grow);
-            self.counts[..grow].fill(0);
+            self.counts.grow_front((self.lo - b) as usize);
             self.lo = b;
         } else if b > self.hi() {
             let len = (b - self.lo + 1) as usize;
-            self.counts.resize(len, 0);
+            self.counts.resize(len);
         }
-        self.counts[(b - self.lo) as usize] += 1;
+        self.counts.add((b - self.lo) as usize, 1);
         self.efloor = efloor;
     }
     pub fn merge(&mut self, o: &Hist, bins: usize) {
@@ -346,16 +504,27 @@ impl Hist {
         let (lo, hi) = (la.min(lb), ha.max(hb));
         let k = coarsening(lo, hi, bins);
         let e = e0 + k as i32;
+        if e == self.exp && lo >> k == self.lo && hi >> k == self.hi() {
+            // `o` falls inside this histogram's bins at its width: add its
+            // counts in place (the common case once the ranges have settled).
+            let ko = ((e - o.exp) as u32).min(63);
+            for (i, n) in o.counts.iter().enumerate() {
+                self.counts
+                    .add((((o.lo + i as i64) >> ko) - self.lo) as usize, n);
+            }
+            self.efloor = efloor;
+            return;
+        }
         let (la, ca) = self.rebinned(e);
         let (lb, cb) = o.rebinned(e);
         let lo = la.min(lb);
         let hi = (la + ca.len() as i64 - 1).max(lb + cb.len() as i64 - 1);
-        let mut c = vec![0u32; (hi - lo + 1) as usize];
+        let mut c = Counts::zeros((hi - lo + 1) as usize);
         for (i, n) in ca.iter().enumerate() {
-            c[(la - lo) as usize + i] += n;
+            c.add((la - lo) as usize + i, n);
         }
         for (i, n) in cb.iter().enumerate() {
-            c[(lb - lo) as usize + i] += n;
+            c.add((lb - lo) as usize + i, n);
         }
         *self = Hist {
             exp: e,
@@ -379,7 +548,7 @@ impl Hist {
     fn order_stat(&self, i: u64, min: f64, max: f64) -> f64 {
         let w = self.width();
         let mut cum = 0u64;
-        for (j, &c) in self.counts.iter().enumerate() {
+        for (j, c) in self.counts.iter().enumerate() {
             let c = u64::from(c);
             if i < cum + c {
                 let a = (self.lo + j as i64) as f64 * w;
@@ -419,6 +588,128 @@ impl Hist {
     }
 }
 
+/// Columns binned together in [`hists_of_rows`] (a tile of min/max and
+/// counts stays in cache while the rows stream past).
+const TILE: usize = 256;
+
+/// The histograms of `cols` columns of values laid out row by row
+/// (`buf[r * cols + j]`, one row per run), built at once: column j's is the
+/// state [`Hist::add`] reaches value by value. That state is a function of
+/// the set of values (see [`Hist`]): efloor = the largest exp_floor, the
+/// width 2^e the smallest e ≥ efloor at which the values span ≤ `bins` bins
+/// ([`coarsening`] of the lowest and highest value's bins), the bins from
+/// the lowest value's to the highest's. exp_floor and ⌊x/2^e⌋ are monotone
+/// in |x| and x, so the extremes give them; one pass finds those, one counts.
+pub(crate) fn hists_of_rows(buf: &[f64], cols: usize, bins: usize) -> Vec<Hist> {
+    let mut out = Vec::with_capacity(cols);
+    if cols == 0 {
+        return out;
+    }
+    let rows = buf.len() / cols;
+    let mut lo = [0f64; TILE];
+    let mut hi = [0f64; TILE];
+    for j0 in (0..cols).step_by(TILE) {
+        let w = TILE.min(cols - j0);
+        lo[..w].copy_from_slice(&buf[j0..j0 + w]);
+        hi[..w].copy_from_slice(&buf[j0..j0 + w]);
+        for r in 1..rows {
+            let row = &buf[r * cols + j0..r * cols + j0 + w];
+            for ((l, h), &v) in lo[..w].iter_mut().zip(&mut hi[..w]).zip(row) {
+                *l = if v < *l { v } else { *l };
+                *h = if v > *h { v } else { *h };
+            }
+        }
+        let first = out.len();
+        for i in 0..w {
+            let efloor = exp_floor(lo[i]).max(exp_floor(hi[i]));
+            let (b_lo, b_hi) = (bin_index(lo[i], efloor), bin_index(hi[i], efloor));
+            let k = coarsening(b_lo, b_hi, bins);
+            let (l, h) = (b_lo >> k, b_hi >> k);
+            out.push(Hist {
+                exp: efloor + k as i32,
+                lo: l,
+                counts: Counts::zeros((h - l + 1) as usize),
+                efloor,
+            });
+        }
+        for r in 0..rows {
+            let row = &buf[r * cols + j0..r * cols + j0 + w];
+            for (h, &v) in out[first..].iter_mut().zip(row) {
+                h.counts.add((bin_index(v, h.exp) - h.lo) as usize, 1);
+            }
+        }
+    }
+    out
+}
+
+/// Values binned at once per thread slot: at most this many bytes of
+/// buffered percentile-channel values (64 MB: 20 runs of 1 h at 10 Hz).
+const SLOT_BUFFER_BYTES: usize = 64 << 20;
+/// ... and at most this many runs.
+const SLOT_BUFFER_RUNS: usize = 64;
+
+/// One worker thread's share of a batch: the order-free statistics, with
+/// the percentile-channel values of its first runs buffered and binned at
+/// once ([`hists_of_rows`]) — value by value, the first runs' values are
+/// mostly new extremes, each of which re-bins a histogram. Later runs are
+/// added value by value (by then few values fall outside the range). The
+/// histograms are the same either way (a function of the set of values).
+#[derive(Debug, Default)]
+pub(crate) struct Slot {
+    pub spread: Spread,
+    buf: Vec<f64>,
+    rows: usize,
+    /// Runs to buffer before binning (0 until the first run sets it).
+    cap: usize,
+    binned: bool,
+}
+
+impl Slot {
+    pub(crate) fn add_run(&mut self, run: u64, lay: &Layout, x: &[f64], bins: usize) {
+        let n_t = lay.n_t();
+        self.spread.add_extremes(run, lay, x);
+        if self.binned {
+            self.spread.add_hists(lay, x, bins);
+            return;
+        }
+        let cols = lay.hist.len() * n_t;
+        if self.cap == 0 {
+            self.cap = (SLOT_BUFFER_BYTES / (8 * cols.max(1))).clamp(1, SLOT_BUFFER_RUNS);
+            self.buf.reserve_exact(self.cap * cols);
+        }
+        for &c in &lay.hist {
+            self.buf.extend_from_slice(&x[c * n_t..(c + 1) * n_t]);
+        }
+        self.rows += 1;
+        if self.rows == self.cap {
+            self.bin(bins);
+        }
+    }
+    /// Bin the buffered values into the histograms.
+    fn bin(&mut self, bins: usize) {
+        self.binned = true;
+        if self.rows == 0 {
+            return;
+        }
+        let cols = self.buf.len() / self.rows;
+        let built = hists_of_rows(&self.buf, cols, bins);
+        for (h, b) in self.spread.hist.iter_mut().zip(built) {
+            if h.is_empty() {
+                *h = b;
+            } else {
+                h.merge(&b, bins);
+            }
+        }
+        self.buf = Vec::new();
+        self.rows = 0;
+    }
+    /// The slot's statistics, every value binned.
+    pub(crate) fn finish(mut self, bins: usize) -> Spread {
+        self.bin(bins);
+        self.spread
+    }
+}
+
 /// The order-free part of the statistics of a set of runs.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct Spread {
@@ -434,42 +725,58 @@ pub struct Spread {
     pub failures: Vec<Failure>,
 }
 
+/// Minimum under the IEEE total order for finite values (all a run's values
+/// are: `flatten` refuses others): the `<` order, and for equal values the
+/// OR of the bits, which is −0 for {−0, +0} and the value otherwise.
+/// Branch-free selects (the baseline x86-64 target has no 64-bit integer
+/// compare to vectorise `total_cmp` with).
+#[inline(always)]
 fn tmin(a: f64, b: f64) -> f64 {
-    if b.total_cmp(&a).is_lt() {
-        b
+    let m = if b < a { b } else { a };
+    if b == a {
+        f64::from_bits(a.to_bits() | b.to_bits())
     } else {
-        a
+        m
     }
 }
+/// Maximum likewise: for equal values the AND of the bits (+0 for {−0, +0}).
+#[inline(always)]
 fn tmax(a: f64, b: f64) -> f64 {
-    if b.total_cmp(&a).is_gt() {
-        b
+    let m = if b > a { b } else { a };
+    if b == a {
+        f64::from_bits(a.to_bits() & b.to_bits())
     } else {
-        a
+        m
     }
 }
 
 impl Spread {
-    pub(crate) fn add_run(&mut self, run: u64, lay: &Layout, x: &[f64], bins: usize) {
+    /// Everything of one run but its histogram values: count, min, max,
+    /// final values (and the empty histograms, on the first run).
+    pub(crate) fn add_extremes(&mut self, run: u64, lay: &Layout, x: &[f64]) {
         let n_t = lay.n_t();
         if self.n == 0 {
             self.min = x.to_vec();
             self.max = x.to_vec();
             self.hist = vec![Hist::default(); lay.hist.len() * n_t];
         } else {
-            for i in 0..x.len() {
-                self.min[i] = tmin(self.min[i], x[i]);
-                self.max[i] = tmax(self.max[i], x[i]);
-            }
-        }
-        for (h, &c) in lay.hist.iter().enumerate() {
-            for k in 0..n_t {
-                self.hist[h * n_t + k].add(x[c * n_t + k], bins);
+            for ((mn, mx), &v) in self.min.iter_mut().zip(&mut self.max).zip(x) {
+                *mn = tmin(*mn, v);
+                *mx = tmax(*mx, v);
             }
         }
         self.finals
             .push((run, (0..lay.n_c()).map(|c| x[c * n_t + n_t - 1]).collect()));
         self.n += 1;
+    }
+    fn add_hists(&mut self, lay: &Layout, x: &[f64], bins: usize) {
+        let n_t = lay.n_t();
+        for (h, &c) in lay.hist.iter().enumerate() {
+            let hs = &mut self.hist[h * n_t..(h + 1) * n_t];
+            for (hh, &v) in hs.iter_mut().zip(&x[c * n_t..(c + 1) * n_t]) {
+                hh.add(v, bins);
+            }
+        }
     }
     pub fn merge(&mut self, o: Spread, bins: usize) {
         if o.n > 0 {
@@ -482,9 +789,13 @@ impl Spread {
                     self.min[i] = tmin(self.min[i], o.min[i]);
                     self.max[i] = tmax(self.max[i], o.max[i]);
                 }
-                for (h, oh) in self.hist.iter_mut().zip(&o.hist) {
-                    h.merge(oh, bins);
-                }
+                use rayon::prelude::*;
+                // Independent per (channel, time): split across the pool.
+                self.hist
+                    .par_iter_mut()
+                    .zip(o.hist.par_iter())
+                    .with_min_len(4096)
+                    .for_each(|(h, oh)| h.merge(oh, bins));
             }
             self.n += o.n;
         }
@@ -526,7 +837,7 @@ mod tests {
                     let one = Hist {
                         exp: e,
                         lo: bin_index(x, e),
-                        counts: vec![1],
+                        counts: Counts::U8(vec![1]),
                         efloor: e,
                     };
                     m.merge(&one, bins);
@@ -534,6 +845,101 @@ mod tests {
                     assert!(a.counts.len() <= bins);
                 }
             }
+        }
+    }
+
+    /// Binning a set of runs at once gives the histograms of adding their
+    /// values one by one, in the slot and after merging slots: zeros, ±0,
+    /// subnormals, constant columns, sign changes, wide magnitudes, one row.
+    #[test]
+    fn binning_at_once_equals_value_by_value() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let cols = 300; // more than one tile
+        for bins in [8usize, 9, 256] {
+            for rows in [1usize, 2, 5, 40] {
+                let buf: Vec<f64> = (0..rows * cols)
+                    .map(|i| {
+                        let j = i % cols;
+                        match j % 8 {
+                            0 => 0.0,
+                            1 => [0.0, -0.0][i % 2],
+                            2 => 5e-324 * (i % 7) as f64,
+                            3 => 2.5,
+                            4 => {
+                                rng.random_range(-1.0..1.0) * 10f64.powi(rng.random_range(-30..30))
+                            }
+                            5 => -(i as f64) * 0.37 + 3.0,
+                            _ => rng.random_range(-5.0..5.0) + j as f64,
+                        }
+                    })
+                    .collect();
+                let built = hists_of_rows(&buf, cols, bins);
+                for j in 0..cols {
+                    let mut h = Hist::default();
+                    for r in 0..rows {
+                        h.add(buf[r * cols + j], bins);
+                    }
+                    assert_eq!(built[j], h, "bins {bins} rows {rows} column {j}");
+                }
+            }
+        }
+    }
+
+    /// tmin/tmax are the minimum and maximum under `f64::total_cmp` for
+    /// the values a run can hold (finite ones, ±0 included).
+    #[test]
+    fn min_max_follow_the_total_order() {
+        let v: [f64; 9] = [-1e300, -1.0, -5e-324, -0.0, 0.0, 5e-324, 1.0, 3.5, 1e300];
+        for a in v {
+            for b in v {
+                let lo = if b.total_cmp(&a).is_lt() { b } else { a };
+                let hi = if b.total_cmp(&a).is_gt() { b } else { a };
+                assert_eq!(tmin(a, b).to_bits(), lo.to_bits(), "min {a} {b}");
+                assert_eq!(tmax(a, b).to_bits(), hi.to_bits(), "max {a} {b}");
+            }
+        }
+    }
+
+    /// Counts widen 8 → 16 → 32 bits at the first count above 255 and
+    /// 65 535, whether it is reached by adding, merging or binning at once,
+    /// and the histogram is the same either way (and from 32-bit counts).
+    #[test]
+    fn counts_widen_alike_on_every_path() {
+        let bins = 16;
+        // 90 % of the values in one bin.
+        let vals = |k: usize| {
+            (0..k)
+                .map(|i| if i % 10 == 0 { 3.0 } else { 0.25 })
+                .collect::<Vec<f64>>()
+        };
+        for (n, wide) in [(200usize, 1), (40_000, 2)] {
+            let mut added = Hist::default();
+            for &x in &vals(2 * n) {
+                added.add(x, bins);
+            }
+            let mut half = Hist::default();
+            for &x in &vals(n) {
+                half.add(x, bins);
+            }
+            let width = |c: &Counts| match c {
+                Counts::U8(_) => 0,
+                Counts::U16(_) => 1,
+                Counts::U32(_) => 2,
+            };
+            assert_eq!(width(&half.counts), wide - 1, "n = {n}");
+            assert_eq!(width(&added.counts), wide, "n = {n}");
+            let mut merged = half.clone();
+            merged.merge(&half, bins);
+            let at_once = hists_of_rows(&vals(2 * n), 1, bins).remove(0);
+            assert_eq!(
+                added.counts.iter().map(u64::from).sum::<u64>(),
+                2 * n as u64
+            );
+            assert_eq!(merged, added);
+            assert_eq!(at_once, added);
+            let from32 = |h: &Hist| Counts::from_u32(h.counts.iter().collect());
+            assert_eq!(from32(&added), added.counts);
+            assert_eq!(from32(&half), half.counts);
         }
     }
 
