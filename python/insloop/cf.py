@@ -83,14 +83,15 @@ def scenario_hash(ds: xr.Dataset) -> str:
 def apply_variables(ds: xr.Dataset) -> xr.Dataset:
     """CF attributes on every variable of `ds`, in place (units, standard
     names, the time axis); returns `ds`."""
-    for name in list(ds.variables):
-        attrs = dict(ds[name].attrs)
+    # ds.variables holds the Variable objects themselves; ds[name] would build
+    # a DataArray (with its coordinates) per name, O(variables) each.
+    for name, var in ds.variables.items():
+        attrs = var.attrs
         if "units" in attrs:
             attrs["units"] = cf_units(str(name), str(attrs["units"]))
         sn = standard_name(str(name))
         if sn is not None:
             attrs["standard_name"] = sn
-        ds[name].attrs = attrs
     if "t_s" in ds.coords:
         ds["t_s"].attrs.update(
             {
