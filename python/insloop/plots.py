@@ -177,11 +177,11 @@ def filter_error_figure(results: dict[str, Result], title: str, ev: str, sv: str
 
 
 def innovations_figure(results: dict[str, Result]):
-    """Normalised innovations squared of the GNSS (6 dof) and baro (1 dof) updates."""
+    """Normalised innovations squared of the GNSS (6 dof), baro and magnetometer (1 dof) updates."""
     fig, ax = plt.subplots(figsize=(8, 3.4), constrained_layout=True)
     for i, (label, res) in enumerate(results.items()):
         ds = res.dataset
-        for v, dof in (("nis_gnss", 6), ("nis_baro", 1)):
+        for j, (v, dof) in enumerate((("nis_gnss", 6), ("nis_baro", 1), ("nis_mag", 1))):
             if v in ds:
                 x = ds[v].values
                 ok = np.isfinite(x)
@@ -191,7 +191,7 @@ def innovations_figure(results: dict[str, Result]):
                         x[ok],
                         ".",
                         ms=2,
-                        color=_COLORS[(2 * i + (dof == 1)) % len(_COLORS)],
+                        color=_COLORS[(3 * i + j) % len(_COLORS)],
                         label=f"{v} ({dof} dof, mean {np.mean(x[ok]):.2f}), {label}",
                     )
     ax.set_yscale("log")

@@ -13,6 +13,13 @@
 //!   heading after declination): δx = x × φ, so
 //!   δψ = [−x_E x_U φ_E − x_N x_U φ_N + (x_E² + x_N²) φ_U]/(x_E² + x_N²);
 //!   level flight: δψ = φ_U.
+//! - Magnetic heading from the field vector (tilt-compensated with the
+//!   filter's own attitude): the body reading levelled with the estimate,
+//!   m^n = Ĉ b^b = (I − [φ×]) B^n = B^n + [B^n×] φ, and its azimuth
+//!   α = atan2(m_E, m_N) compared with the WMM declination D =
+//!   atan2(B_E, B_N): z = α − D, dz = (m_N dm_E − m_E dm_N)/H² = gᵀ dm with
+//!   g = (B_N, −B_E, 0)/H², H² = B_E² + B_N², so H_φ = gᵀ [B^n×]
+//!   (level flight and a horizontal field: H_φ = (0, 0, 1), the heading).
 
 use super::{ErrorModel, ATT, BG, POS, VEL};
 use crate::attitude::{skew, V3};
@@ -66,6 +73,20 @@ impl ErrorModel {
         let mut h = DMatrix::zeros(1, self.dim());
         h[(0, POS + 2)] = 1.0;
         h
+    }
+
+    /// H (1 × n) of the magnetic azimuth of the levelled field reading
+    /// (rad) for the Earth field `b_n_nt` (ENU, nT), and the gradient g
+    /// (ENU, 1/nT) that maps a levelled field error into that azimuth.
+    pub fn h_mag_heading(&self, b_n_nt: &V3) -> (DMatrix<f64>, V3) {
+        let h2 = b_n_nt.x * b_n_nt.x + b_n_nt.y * b_n_nt.y;
+        let g = V3::new(b_n_nt.y / h2, -b_n_nt.x / h2, 0.0);
+        let row = g.transpose() * skew(b_n_nt);
+        let mut h = DMatrix::zeros(1, self.dim());
+        for a in 0..3 {
+            h[(0, ATT + a)] = row[a];
+        }
+        (h, g)
     }
 
     /// H (1 × n) of a heading measurement (rad, clockwise from north).

@@ -20,6 +20,16 @@
 //! - Gating: a measurement whose normalised innovation squared
 //!   NIS = zᵀ S⁻¹ z exceeds the χ²(m) quantile at `gate_probability` is
 //!   rejected (Groves §17.3.1, innovation filtering).
+//! - Magnetometer heading (`magnetometer = true`): the body field reading
+//!   levelled with the filter's attitude, m^n = Ĉ b̃^b, its azimuth
+//!   atan2(m_E, m_N) minus the WMM2025 declination at the estimated position
+//!   and the reading's date is the heading error seen by the sensor
+//!   (errmodel::measurement, H_φ = gᵀ[B^n×]); R = gᵀ Ĉ Σ_b Ĉᵀ g (the noise
+//!   levelled and projected) + `mag_iron_sd_deg`² (what the filter does not
+//!   model: residual hard/soft iron, misalignment, the WMM's own error).
+//!   Readings are thinned to `mag_update_hz`: the allowance is a slowly
+//!   varying error, not white, and the sensor's full rate would weight it
+//!   as if it averaged out.
 //! - Latency: a measurement valid at t_v is compared with the SINS state the
 //!   navigator stored at t_v (z and H there) and the correction is applied
 //!   to the current state (the error changes little over the latency).
@@ -32,6 +42,8 @@ use crate::imu::ImuParams;
 use crate::nav::NavState;
 use crate::sensors::baro::BaroMeasurement;
 use crate::sensors::gnss::GnssMeasurement;
+use crate::sensors::magnetometer::MagMeasurement;
+use crate::sensors::wmm::Wmm;
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
@@ -60,6 +72,15 @@ pub struct EkfConfig {
     pub min_vel_sd_m_s: f64,
     /// Floor on the barometric height 1σ, m.
     pub min_baro_sd_m: f64,
+    /// Aid the heading with the magnetometer (needs `[sensors.magnetometer]`).
+    pub magnetometer: bool,
+    /// 1σ heading allowance for the magnetometer errors the filter does not
+    /// model (residual hard and soft iron, misalignment, WMM error), deg:
+    /// added in variance to the sensor noise's.
+    pub mag_iron_sd_deg: f64,
+    /// Rate of the magnetometer heading updates, Hz (readings in between are
+    /// skipped; at most the sensor's rate).
+    pub mag_update_hz: f64,
 }
 
 impl Default for EkfConfig {
@@ -74,6 +95,9 @@ impl Default for EkfConfig {
             min_pos_sd_m: 0.01,
             min_vel_sd_m_s: 0.005,
             min_baro_sd_m: 0.05,
+            magnetometer: false,
+            mag_iron_sd_deg: 0.5,
+            mag_update_hz: 1.0,
         }
     }
 }
@@ -111,6 +135,21 @@ impl EkfConfig {
                 return bad(k, format!("{v} must be finite and > 0"));
             }
         }
+        if !(self.mag_iron_sd_deg.is_finite() && (0.0..=30.0).contains(&self.mag_iron_sd_deg)) {
+            return bad(
+                "mag_iron_sd_deg",
+                format!("{} must be within 0–30°", self.mag_iron_sd_deg),
+            );
+        }
+        if !(self.mag_update_hz.is_finite()
+            && self.mag_update_hz > 0.0
+            && self.mag_update_hz <= 1000.0)
+        {
+            return bad(
+                "mag_update_hz",
+                format!("{} must be > 0 and ≤ 1000 Hz", self.mag_update_hz),
+            );
+        }
         Ok(())
     }
 }
@@ -122,10 +161,21 @@ pub struct UpdateStats {
     pub nis_gnss: f64,
     /// NIS of the last barometric update (1 dof).
     pub nis_baro: f64,
+    /// NIS of the last magnetometer heading update (1 dof).
+    pub nis_mag: f64,
     /// The last GNSS epoch was accepted (1) or gated out / absent (0).
     pub gnss_ok: bool,
     pub gnss_rejected: u64,
     pub baro_rejected: u64,
+    pub mag_rejected: u64,
+}
+
+/// What the magnetometer heading update needs: the field model and the
+/// time of the next update.
+#[derive(Clone, Debug)]
+struct MagAiding {
+    wmm: Wmm,
+    next_t_s: f64,
 }
 
 /// The error-state filter of one run.
@@ -148,6 +198,7 @@ pub struct Ekf {
     f_sum: V3,
     dt_sum: f64,
     gate: [f64; 7],
+    mag: Option<Box<MagAiding>>,
     pub stats: UpdateStats,
     /// The navigation part of the last correction fed back (the navigator
     /// applies it to its stored past states too).
@@ -205,13 +256,21 @@ impl Ekf {
             f_sum: V3::zeros(),
             dt_sum: 0.0,
             gate,
+            mag: cfg.magnetometer.then(|| {
+                Box::new(MagAiding {
+                    wmm: Wmm::wmm2025(),
+                    next_t_s: f64::NEG_INFINITY,
+                })
+            }),
             last_dx: None,
             stats: UpdateStats {
                 nis_gnss: f64::NAN,
                 nis_baro: f64::NAN,
+                nis_mag: f64::NAN,
                 gnss_ok: false,
                 gnss_rejected: 0,
                 baro_rejected: 0,
+                mag_rejected: 0,
             },
         }
     }
@@ -426,6 +485,71 @@ impl Ekf {
             m.pressure_alt_sd_m,
             m.t_valid_s,
         );
+    }
+
+    /// The filter aids its heading with the magnetometer.
+    pub fn uses_magnetometer(&self) -> bool {
+        self.mag.is_some()
+    }
+
+    /// A magnetometer reading `m` (sensor ≈ body axes, nT), against the SINS
+    /// state `nav_valid` stored at `t_valid_at` (as for GNSS; the heading
+    /// change over a residual gap is not bridged), fed back into `nav`.
+    /// Skipped before the next update time of the `mag_update_hz` grid and
+    /// where the horizontal field is under 1 µT (near the magnetic poles the
+    /// azimuth carries no heading).
+    pub fn update_mag(
+        &mut self,
+        earth: &Earth,
+        nav: &mut NavState,
+        nav_valid: &NavState,
+        m: &MagMeasurement,
+    ) {
+        let Some(mag) = self.mag.as_deref_mut() else {
+            return;
+        };
+        if m.t_valid_s < mag.next_t_s - 1e-9 {
+            return;
+        }
+        // The next update on the grid from the first one (no drift with the
+        // sensor's own sampling).
+        let period = 1.0 / self.cfg.mag_update_hz;
+        let mut next = if mag.next_t_s.is_finite() {
+            mag.next_t_s
+        } else {
+            m.t_valid_s
+        };
+        while next <= m.t_valid_s + 1e-9 {
+            next += period;
+        }
+        mag.next_t_s = next;
+        let s = nav_valid;
+        let b_n = mag.wmm.field_enu_nt(s.lat, s.lon, s.alt_m, m.decimal_year);
+        let h2 = b_n.x * b_n.x + b_n.y * b_n.y;
+        if h2 < 1e6 {
+            return;
+        }
+        let m_n = s.c_nb * m.b_s_nt;
+        let dz = m_n.x.atan2(m_n.y) - b_n.x.atan2(b_n.y);
+        // Wrapped to (−π, π].
+        let dz =
+            (dz + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+        let (h, g) = self.model.h_mag_heading(&b_n);
+        let sd = V3::from(m.noise_sd_nt);
+        let cg = s.c_nb.transpose() * g;
+        let var_noise = cg.component_mul(&sd).norm_squared();
+        let var = var_noise + self.cfg.mag_iron_sd_deg.to_radians().powi(2);
+        // A noiseless, error-free sensor still gets a floor (S invertible):
+        // 0.01° (a hundredth of the HMC5883L class's noise).
+        let var = var.max(0.01f64.to_radians().powi(2));
+        let z = DVector::from_element(1, dz);
+        let r = DMatrix::from_element(1, 1, var);
+        let (nis, dx) = self.update(&z, &h, &r);
+        self.stats.nis_mag = nis;
+        match dx {
+            Some(dx) => self.feedback(earth, nav, &dx),
+            None => self.stats.mag_rejected += 1,
+        }
     }
 
     /// 1σ of the navigation errors: position (m, ENU), velocity (m/s, ENU),

@@ -10,7 +10,8 @@
 //! With an error-state filter ([`filter::Ekf`], `navigation.filter = "ekf"`)
 //! `propagate` also removes the filter's sensor-error estimates from the IMU
 //! output before the SINS and propagates the covariance, and `aid` updates
-//! the filter with GNSS and barometer measurements and feeds the correction
+//! the filter with GNSS, barometer and (when enabled) magnetometer
+//! measurements and feeds the correction
 //! back into the SINS state. Without it the navigator is the free SINS,
 //! unchanged to the bit.
 //!
@@ -260,6 +261,11 @@ impl Navigator {
             if let (true, Some(b)) = (f.use_baro, &m.baro) {
                 let (tv, sv) = f.state_at(b.t_valid_s);
                 f.ekf.update_baro(&earth, self.ins.state_mut(), &sv, tv, b);
+                f.shift_history(&earth);
+            }
+            if let (true, Some(g)) = (f.ekf.uses_magnetometer(), &m.mag) {
+                let (_, sv) = f.state_at(g.t_valid_s);
+                f.ekf.update_mag(&earth, self.ins.state_mut(), &sv, g);
                 f.shift_history(&earth);
             }
         }

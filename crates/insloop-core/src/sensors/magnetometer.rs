@@ -186,6 +186,9 @@ pub struct MagMeasurement {
     pub b_s_nt: V3,
     /// White-noise 1σ per axis, nT.
     pub noise_sd_nt: [f64; 3],
+    /// The time of validity as a decimal year (the date a navigator
+    /// evaluates the WMM at: its clock, not a truth).
+    pub decimal_year: f64,
 }
 
 #[derive(Clone, Debug)]
@@ -248,6 +251,7 @@ impl Magnetometer {
                     t_valid_s: truth.t_s,
                     b_s_nt: m,
                     noise_sd_nt: self.cfg.noise_sd_nt,
+                    decimal_year: self.cfg.decimal_year + truth.t_s / YEAR_S,
                 },
             );
         }

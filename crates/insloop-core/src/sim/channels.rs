@@ -292,6 +292,7 @@ pub const FILTER_CHANNELS: &[Channel] = &{
         ch("gnss_ok", "1", "GNSS receiver has a fix (1) or not (0)"),
         ch("nis_gnss", "1", "normalised innovation squared of the last GNSS update in the output interval (6 dof; NaN: none)"),
         ch("nis_baro", "1", "normalised innovation squared of the last barometer update in the output interval (1 dof; NaN: none)"),
+        ch("nis_mag", "1", "normalised innovation squared of the last magnetometer heading update in the output interval (1 dof; NaN: none)"),
     ]
 };
 
@@ -332,7 +333,7 @@ mod tests {
     fn filter_row_matches_the_registry() {
         assert_eq!(
             FILTER_CHANNELS.len(),
-            18,
+            19,
             "update FilterValues in sim/engine.rs"
         );
         let all: Vec<_> = all().map(|c| c.name).collect();

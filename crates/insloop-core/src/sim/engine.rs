@@ -92,7 +92,12 @@ impl Sim {
                 history_len: {
                     let g = sc.sensors.gnss.as_ref().map_or(0.0, |g| g.latency_s);
                     let b = sc.sensors.baro.as_ref().map_or(0.0, |b| b.latency_s);
-                    (g.max(b) / dt).ceil() as usize + 2
+                    let m = sc
+                        .sensors
+                        .magnetometer
+                        .as_ref()
+                        .map_or(0.0, |m| m.latency_s);
+                    (g.max(b).max(m) / dt).ceil() as usize + 2
                 },
             });
         }
@@ -289,9 +294,11 @@ impl Sim {
             f64::from(u8::from(gnss_ok)),
             e.stats.nis_gnss,
             e.stats.nis_baro,
+            e.stats.nis_mag,
         ];
         e.stats.nis_gnss = f64::NAN;
         e.stats.nis_baro = f64::NAN;
+        e.stats.nis_mag = f64::NAN;
         Some(v)
     }
 
@@ -422,7 +429,7 @@ pub(crate) fn measure(
 }
 
 /// The filter channels of one row.
-type FilterValues = [f64; 18];
+type FilterValues = [f64; 19];
 /// One output row: the registry's channels and, with a filter, its channels.
 type FullRow = (Row, Option<FilterValues>);
 

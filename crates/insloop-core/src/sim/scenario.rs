@@ -392,6 +392,12 @@ impl Scenario {
                 "\"baro\" needs a barometer: add a [sensors.baro] table",
             ));
         }
+        if f.navigation.ekf.magnetometer && sensors.magnetometer.is_none() {
+            return Err(Error::config(
+                "navigation.ekf.magnetometer",
+                "heading aiding needs a magnetometer: add a [sensors.magnetometer] table",
+            ));
+        }
         Ok(Self {
             name: f.name,
             description: f.description,
