@@ -74,6 +74,12 @@ pub const BG: usize = 9;
 pub const BA: usize = 12;
 /// Size of the core state (position, velocity, attitude, both biases).
 pub const CORE_DIM: usize = 15;
+/// Number of navigation states (δr, δv, φ): the only rows of F that are not
+/// diagonal.
+pub const NAV_DIM: usize = 9;
+
+/// F's navigation block.
+pub type NavMatrix = nalgebra::SMatrix<f64, NAV_DIM, NAV_DIM>;
 
 /// A source of process noise (white inputs of the model).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -158,11 +164,6 @@ fn put(m: &mut DMatrix<f64>, r: usize, c: usize, b: &M3) {
     m.fixed_view_mut::<3, 3>(r, c).copy_from(b);
 }
 
-fn add(m: &mut DMatrix<f64>, r: usize, c: usize, b: &M3) {
-    let mut v = m.fixed_view_mut::<3, 3>(r, c);
-    v += b;
-}
-
 impl ErrorModel {
     pub fn new(scale_factors: bool, gyro: SensorNoise, accel: SensorNoise) -> Self {
         Self {
@@ -211,7 +212,10 @@ impl ErrorModel {
 
     /// Continuous-time system matrix F at navigation state `nav` (the truth
     /// for a covariance analysis, the estimate in a filter) with specific force
-    /// `f_b` and angular rate `omega_ib_b` (FRD body axes).
+    /// `f_b` and angular rate `omega_ib_b` (FRD body axes). Assembled from its
+    /// three non-zero parts: [`Self::nav_block`] (rows and columns of δr, δv,
+    /// φ), [`Self::sensor_coupling`] (navigation rows, sensor-error columns)
+    /// and [`Self::sensor_diagonal`] (the sensor rows: diagonal).
     pub fn system_matrix(
         &self,
         earth: &Earth,
@@ -220,12 +224,31 @@ impl ErrorModel {
         omega_ib_b: &V3,
     ) -> DMatrix<f64> {
         let n = self.dim();
+        let mut f = DMatrix::zeros(n, n);
+        f.fixed_view_mut::<NAV_DIM, NAV_DIM>(0, 0)
+            .copy_from(&self.nav_block(earth, nav, f_b));
+        let mut b = DMatrix::zeros(NAV_DIM, n - NAV_DIM);
+        self.sensor_coupling(&nav.c_nb, f_b, omega_ib_b, &mut b);
+        f.view_mut((0, NAV_DIM), (NAV_DIM, n - NAV_DIM))
+            .copy_from(&b);
+        for (j, d) in self.sensor_diagonal().into_iter().enumerate() {
+            f[(NAV_DIM + j, NAV_DIM + j)] = d;
+        }
+        f
+    }
+
+    /// F's navigation block (9 × 9: δr, δv, φ rows and columns) at `nav`
+    /// with specific force `f_b`.
+    pub fn nav_block(&self, earth: &Earth, nav: &NavState, f_b: &V3) -> NavMatrix {
         let l = Local::new(earth, nav);
         let v = nav.v_n;
         let (ve, vn, vu) = (v.x, v.y, v.z);
         let (rm, rn, t) = (l.r_m, l.r_n, l.tan_lat);
         let c = l.c_nb;
-        let mut f = DMatrix::zeros(n, n);
+        let mut f = NavMatrix::zeros();
+        let mut put = |r: usize, col: usize, b: &M3| {
+            f.fixed_view_mut::<3, 3>(r, col).copy_from(b);
+        };
 
         // Position rows: d/dt of δr_E = (R_N + h) cos φ δλ, δr_N = (R_M + h) δφ, δr_U = δh.
         let f_rr = M3::new(
@@ -239,8 +262,8 @@ impl ErrorModel {
             0.0,
             0.0,
         );
-        put(&mut f, POS, POS, &f_rr);
-        put(&mut f, POS, VEL, &M3::identity());
+        put(POS, POS, &f_rr);
+        put(POS, VEL, &M3::identity());
 
         // First-order changes of the rates with δr (columns E, N, U) and δv.
         let om = earth.omega_ie;
@@ -275,41 +298,91 @@ impl ErrorModel {
         let mut f_vr = sv * (2.0 * dwie_dr + dwen_dr);
         f_vr[(2, 1)] -= l.dg_dlat / rm;
         f_vr[(2, 2)] -= l.dg_dh;
-        put(&mut f, VEL, POS, &f_vr);
-        put(
-            &mut f,
-            VEL,
-            VEL,
-            &(-skew(&(2.0 * l.w_ie + l.w_en)) + sv * dwen_dv),
-        );
-        put(&mut f, VEL, ATT, &skew(&f_n));
-        put(&mut f, VEL, BA, &c);
+        put(VEL, POS, &f_vr);
+        put(VEL, VEL, &(-skew(&(2.0 * l.w_ie + l.w_en)) + sv * dwen_dv));
+        put(VEL, ATT, &skew(&f_n));
 
         // Attitude rows (T&W eq. 12.6).
-        put(&mut f, ATT, POS, &(dwie_dr + dwen_dr));
-        put(&mut f, ATT, VEL, &dwen_dv);
-        put(&mut f, ATT, ATT, &(-skew(&(l.w_ie + l.w_en))));
-        put(&mut f, ATT, BG, &(-c));
+        put(ATT, POS, &(dwie_dr + dwen_dr));
+        put(ATT, VEL, &dwen_dv);
+        put(ATT, ATT, &(-skew(&(l.w_ie + l.w_en))));
+        f
+    }
 
+    /// F's coupling of the navigation rows to the sensor-error states into
+    /// `b` (9 × (n − 9), column j = state 9 + j): C_nb into δv̇ from the
+    /// accelerometer errors, −C_nb into φ̇ from the gyro errors (scale
+    /// factors times the sensed f_b, ω_ib^b). Zero elsewhere.
+    pub fn sensor_coupling(&self, c: &M3, f_b: &V3, omega_ib_b: &V3, b: &mut DMatrix<f64>) {
+        debug_assert_eq!(b.shape(), (NAV_DIM, self.dim() - NAV_DIM));
+        b.fill(0.0);
+        let mut put = |r: usize, col: usize, m: &M3| {
+            b.fixed_view_mut::<3, 3>(r, col - NAV_DIM).copy_from(m);
+        };
+        put(VEL, BA, c);
+        put(ATT, BG, &(-c));
         if let (Some(sg), Some(sa)) = (self.sg(), self.sa()) {
-            put(&mut f, ATT, sg, &(-c * M3::from_diagonal(omega_ib_b)));
-            put(&mut f, VEL, sa, &(c * M3::from_diagonal(f_b)));
+            put(ATT, sg, &(-c * M3::from_diagonal(omega_ib_b)));
+            put(VEL, sa, &(c * M3::from_diagonal(f_b)));
         }
+        for k in 0..self.gyro.markov.len() {
+            put(ATT, self.gyro_markov(k), &(-c));
+        }
+        for k in 0..self.accel.markov.len() {
+            put(VEL, self.accel_markov(k), c);
+        }
+    }
+
+    /// The diagonal of F's sensor-error rows (n − 9; all else in them is
+    /// zero): −1/τ for the Gauss–Markov states, 0 for the biases (random
+    /// constants or walks) and scale factors.
+    pub fn sensor_diagonal(&self) -> Vec<f64> {
+        let mut d = vec![0.0; self.dim() - NAV_DIM];
         for (k, m) in self.gyro.markov.iter().enumerate() {
-            let i = self.gyro_markov(k);
-            add(&mut f, ATT, i, &(-c));
             for a in 0..3 {
-                f[(i + a, i + a)] = -1.0 / m.tau_s[a];
+                d[self.gyro_markov(k) + a - NAV_DIM] = -1.0 / m.tau_s[a];
             }
         }
         for (k, m) in self.accel.markov.iter().enumerate() {
-            let i = self.accel_markov(k);
-            add(&mut f, VEL, i, &c);
             for a in 0..3 {
-                f[(i + a, i + a)] = -1.0 / m.tau_s[a];
+                d[self.accel_markov(k) + a - NAV_DIM] = -1.0 / m.tau_s[a];
             }
         }
-        f
+        d
+    }
+
+    /// The navigation blocks of the continuous process noise G Q Gᵀ: the
+    /// velocity and attitude 3 × 3 blocks C diag(psd) Cᵀ of the white
+    /// accelerometer and gyro noise (G = ±C_nb). With
+    /// [`Self::q_sensor_diagonal`] the whole of [`Self::q_continuous`]
+    /// without its n × n products.
+    pub fn q_nav_blocks(&self, nav: &NavState) -> (M3, M3) {
+        let c = nav.c_nb;
+        let rot = |psd: &[f64; 3]| c * M3::from_diagonal(&V3::from(*psd)) * c.transpose();
+        (rot(&self.accel.white_psd), rot(&self.gyro.white_psd))
+    }
+
+    /// The diagonal of the process noise of the sensor-error states (n − 9;
+    /// bias walks, Gauss–Markov drives): the rest of G Q Gᵀ.
+    pub fn q_sensor_diagonal(&self) -> Vec<f64> {
+        let mut d = vec![0.0; self.dim() - NAV_DIM];
+        for a in 0..3 {
+            d[BG + a - NAV_DIM] = self.gyro.bias_rw_psd[a];
+            d[BA + a - NAV_DIM] = self.accel.bias_rw_psd[a];
+        }
+        for (k, m) in self.gyro.markov.iter().enumerate() {
+            let q = m.drive_psd();
+            for a in 0..3 {
+                d[self.gyro_markov(k) + a - NAV_DIM] = q[a];
+            }
+        }
+        for (k, m) in self.accel.markov.iter().enumerate() {
+            let q = m.drive_psd();
+            for a in 0..3 {
+                d[self.accel_markov(k) + a - NAV_DIM] = q[a];
+            }
+        }
+        d
     }
 
     /// The noise sources this model has (those with a non-zero PSD).

@@ -34,9 +34,9 @@
 //!   navigator stored at t_v (z and H there) and the correction is applied
 //!   to the current state (the error changes little over the latency).
 
-use crate::attitude::{dcm_from_rotvec, orthonormalise, V3};
+use crate::attitude::{dcm_from_rotvec, orthonormalise, M3, V3};
 use crate::earth::Earth;
-use crate::errmodel::{ErrorModel, ATT, BA, BG, POS, VEL};
+use crate::errmodel::{ErrorModel, NavMatrix, ATT, BA, BG, NAV_DIM, POS, VEL};
 use crate::error::{Error, Result};
 use crate::imu::ImuParams;
 use crate::nav::NavState;
@@ -81,6 +81,11 @@ pub struct EkfConfig {
     /// Rate of the magnetometer heading updates, Hz (readings in between are
     /// skipped; at most the sensor's rate).
     pub mag_update_hz: f64,
+    /// Use the straightforward dense n × n implementation (the reference of
+    /// the equivalence tests); not a scenario key.
+    #[serde(skip)]
+    #[schemars(skip)]
+    pub dense_reference: bool,
 }
 
 impl Default for EkfConfig {
@@ -98,6 +103,7 @@ impl Default for EkfConfig {
             magnetometer: false,
             mag_iron_sd_deg: 0.5,
             mag_update_hz: 1.0,
+            dense_reference: false,
         }
     }
 }
@@ -199,10 +205,39 @@ pub struct Ekf {
     dt_sum: f64,
     gate: [f64; 7],
     mag: Option<Box<MagAiding>>,
+    work: Work,
     pub stats: UpdateStats,
     /// The navigation part of the last correction fed back (the navigator
     /// applies it to its stored past states too).
-    pub last_dx: Option<DVector<f64>>,
+    pub last_dx: Option<[f64; NAV_DIM]>,
+}
+
+/// Buffers of the block-structured propagation and the sequential update,
+/// allocated once (m = n − 9 sensor-error states).
+#[derive(Clone, Debug)]
+struct Work {
+    /// F's navigation-row, sensor-column block B (9 × m).
+    b: DMatrix<f64>,
+    /// Φ₁₂ (9 × m) and T₂ = Φ₁₁M₁₂ + Φ₁₂M₂₂ (9 × m).
+    phi12: DMatrix<f64>,
+    t2: DMatrix<f64>,
+    /// Φ₂₂ (diagonal, m).
+    phi22: Vec<f64>,
+    /// F's sensor diagonal and Q's (constants of the model), m each.
+    f_diag: Vec<f64>,
+    q_diag: Vec<f64>,
+    /// Φ P Φᵀ before symmetrisation (n × n).
+    p2: DMatrix<f64>,
+    /// P Hᵀ (n × m_z, column-major), the correction δx̂ (n), and the
+    /// sequential update's gain and P hᵀ (n each).
+    u: Vec<f64>,
+    dx: Vec<f64>,
+    k: Vec<f64>,
+    ui: Vec<f64>,
+    /// Markov decay factors e^(−Δt/τ) for the interval `decay_dt`.
+    decay_dt: f64,
+    gyro_decay: Vec<V3>,
+    accel_decay: Vec<V3>,
 }
 
 impl Ekf {
@@ -240,7 +275,25 @@ impl Ekf {
         for (m, g) in gate.iter_mut().enumerate().skip(1) {
             *g = chi2_quantile(cfg.gate_probability, m as f64);
         }
+        let m = n - NAV_DIM;
+        let work = Work {
+            b: DMatrix::zeros(NAV_DIM, m),
+            phi12: DMatrix::zeros(NAV_DIM, m),
+            t2: DMatrix::zeros(NAV_DIM, m),
+            phi22: vec![0.0; m],
+            f_diag: model.sensor_diagonal(),
+            q_diag: model.q_sensor_diagonal(),
+            p2: DMatrix::zeros(n, n),
+            u: Vec::with_capacity(6 * n),
+            dx: vec![0.0; n],
+            k: vec![0.0; n],
+            ui: vec![0.0; n],
+            decay_dt: f64::NAN,
+            gyro_decay: vec![V3::zeros(); model.gyro.markov.len()],
+            accel_decay: vec![V3::zeros(); model.accel.markov.len()],
+        };
         Self {
+            work,
             gyro_markov: vec![V3::zeros(); model.gyro.markov.len()],
             accel_markov: vec![V3::zeros(); model.accel.markov.len()],
             model,
@@ -317,7 +370,8 @@ impl Ekf {
         }
     }
 
-    fn propagate(&mut self, earth: &Earth, nav: &NavState, f_b: &V3, w_b: &V3, dt: f64) {
+    /// The reference propagation: F, Q, Φ and Q_d as dense n × n matrices.
+    fn propagate_dense(&mut self, earth: &Earth, nav: &NavState, f_b: &V3, w_b: &V3, dt: f64) {
         let f = self.model.system_matrix(earth, nav, f_b, w_b);
         let q = self.model.q_continuous(nav);
         let fdt = f * dt;
@@ -326,37 +380,302 @@ impl Ekf {
         let qd = 0.5 * dt * (&phi * &q * phi.transpose() + q);
         let p = &phi * &self.p * phi.transpose() + qd;
         self.p = 0.5 * (&p + p.transpose());
+    }
+
+    fn propagate(&mut self, earth: &Earth, nav: &NavState, f_b: &V3, w_b: &V3, dt: f64) {
+        if self.cfg.dense_reference {
+            self.propagate_dense(earth, nav, f_b, w_b, dt);
+        } else {
+            self.propagate_blocks(earth, nav, f_b, w_b, dt);
+        }
         // The Markov estimates decay with their own τ (their residual's model).
-        for (k, m) in self.model.gyro.markov.iter().enumerate() {
-            for a in 0..3 {
-                self.gyro_markov[k][a] *= (-dt / m.tau_s[a]).exp();
+        let w = &mut self.work;
+        if dt != w.decay_dt {
+            w.decay_dt = dt;
+            for (k, m) in self.model.gyro.markov.iter().enumerate() {
+                w.gyro_decay[k] = V3::from_fn(|a, _| (-dt / m.tau_s[a]).exp());
+            }
+            for (k, m) in self.model.accel.markov.iter().enumerate() {
+                w.accel_decay[k] = V3::from_fn(|a, _| (-dt / m.tau_s[a]).exp());
             }
         }
-        for (k, m) in self.model.accel.markov.iter().enumerate() {
-            for a in 0..3 {
-                self.accel_markov[k][a] *= (-dt / m.tau_s[a]).exp();
-            }
+        for (x, d) in self.gyro_markov.iter_mut().zip(&w.gyro_decay) {
+            x.component_mul_assign(d);
+        }
+        for (x, d) in self.accel_markov.iter_mut().zip(&w.accel_decay) {
+            x.component_mul_assign(d);
         }
     }
 
-    /// One measurement update z = H δx + v, v ~ N(0, R). Returns the NIS and
-    /// the correction δx̂ when the gate accepts it.
-    fn update(
-        &mut self,
-        z: &DVector<f64>,
-        h: &DMatrix<f64>,
-        r: &DMatrix<f64>,
-    ) -> (f64, Option<DVector<f64>>) {
+    /// The same P ← Φ P Φᵀ + Q_d as [`Self::propagate_dense`], by blocks.
+    /// F = [[A, B], [0, D]] (A the 9 × 9 navigation block, B the navigation
+    /// rows' sensor columns, D diagonal: errmodel's structure), so
+    /// Φ = I + FΔt + (FΔt)²/2 = [[Φ₁₁, Φ₁₂], [0, Φ₂₂]] with
+    /// Φ₁₁ = I + AΔt + (AΔt)²/2, Φ₁₂ = BΔt + (AB + BD)Δt²/2, Φ₂₂ diagonal;
+    /// and Q = [[Q₁₁, 0], [0, Q₂₂]] with Q₂₂ diagonal. The trapezoid
+    /// Q_d = (ΦQΦᵀ + Q)Δt/2 folds into one product:
+    /// Φ P Φᵀ + Q_d = Φ M Φᵀ + QΔt/2 with M = P + QΔt/2, and
+    /// Φ M Φᵀ = [[T₁Φ₁₁ᵀ + T₂Φ₁₂ᵀ, T₂Φ₂₂], [·, Φ₂₂M₂₂Φ₂₂]],
+    /// T₁ = Φ₁₁M₁₁ + Φ₁₂M₂₁, T₂ = Φ₁₁M₁₂ + Φ₁₂M₂₂.
+    /// O(9²m + 9m²) instead of 2n³ (m = n − 9), no allocation.
+    fn propagate_blocks(&mut self, earth: &Earth, nav: &NavState, f_b: &V3, w_b: &V3, dt: f64) {
+        const K: usize = NAV_DIM;
+        let n = self.p.nrows();
+        let m = n - K;
+        let a = self.model.nav_block(earth, nav, f_b);
+        let w = &mut self.work;
+        self.model.sensor_coupling(&nav.c_nb, f_b, w_b, &mut w.b);
+        let (q_vel, q_att) = self.model.q_nav_blocks(nav);
+        let hdt = 0.5 * dt;
+
+        let adt = a * dt;
+        let phi11: NavMatrix = NavMatrix::identity() + adt + 0.5 * (adt * adt);
+        {
+            let b = w.b.as_slice();
+            let phi12 = w.phi12.as_mut_slice();
+            let dt2 = 0.5 * dt * dt;
+            for j in 0..m {
+                let dj = w.f_diag[j];
+                let bj = &b[K * j..K * (j + 1)];
+                let mut ab = [0.0; K];
+                for (k, &bkj) in bj.iter().enumerate() {
+                    if bkj != 0.0 {
+                        for i in 0..K {
+                            ab[i] += a[(i, k)] * bkj;
+                        }
+                    }
+                }
+                for i in 0..K {
+                    phi12[i + K * j] = bj[i] * dt + dt2 * (ab[i] + bj[i] * dj);
+                }
+                let x = dj * dt;
+                w.phi22[j] = 1.0 + x + 0.5 * x * x;
+            }
+        }
+
+        // M = P + QΔt/2 (in place).
+        let p = &mut self.p;
+        for r in 0..3 {
+            for c in 0..3 {
+                p[(VEL + r, VEL + c)] += hdt * q_vel[(r, c)];
+                p[(ATT + r, ATT + c)] += hdt * q_att[(r, c)];
+            }
+        }
+        for j in 0..m {
+            p[(K + j, K + j)] += hdt * w.q_diag[j];
+        }
+
+        let ps = p.as_slice();
+        let phi12 = w.phi12.as_slice();
+        let phi11s = phi11.as_slice();
+        // T₁ = Φ₁₁M₁₁ + Φ₁₂M₂₁ (9 × 9).
+        let m11: NavMatrix = p.fixed_view::<K, K>(0, 0).into_owned();
+        let mut t1 = phi11 * m11;
+        {
+            let t1s = t1.as_mut_slice();
+            for c in 0..K {
+                for j in 0..m {
+                    let x = ps[K + j + c * n];
+                    let col = &phi12[K * j..K * (j + 1)];
+                    for i in 0..K {
+                        t1s[i + K * c] += col[i] * x;
+                    }
+                }
+            }
+        }
+        // T₂ = Φ₁₁M₁₂ + Φ₁₂M₂₂ (9 × m).
+        let t2 = w.t2.as_mut_slice();
+        for c in 0..m {
+            let mcol = &ps[(K + c) * n..(K + c + 1) * n];
+            let mut acc = [0.0; K];
+            for (k, &x) in mcol.iter().enumerate() {
+                let col = if k < K {
+                    &phi11s[K * k..K * (k + 1)]
+                } else {
+                    &phi12[K * (k - K)..K * (k - K + 1)]
+                };
+                for i in 0..K {
+                    acc[i] += col[i] * x;
+                }
+            }
+            t2[K * c..K * (c + 1)].copy_from_slice(&acc);
+        }
+        // The new P into p2: P₁₁ = T₁Φ₁₁ᵀ + T₂Φ₁₂ᵀ, P₁₂ = T₂Φ₂₂,
+        // P₂₂ = Φ₂₂M₂₂Φ₂₂.
+        let p2 = w.p2.as_mut_slice();
+        let t1s = t1.as_slice();
+        for r in 0..K {
+            let mut acc = [0.0; K];
+            for k in 0..K {
+                let x = phi11s[r + K * k];
+                for i in 0..K {
+                    acc[i] += t1s[i + K * k] * x;
+                }
+            }
+            for j in 0..m {
+                let x = phi12[r + K * j];
+                for i in 0..K {
+                    acc[i] += t2[i + K * j] * x;
+                }
+            }
+            p2[r * n..r * n + K].copy_from_slice(&acc);
+        }
+        for c in 0..m {
+            let g = w.phi22[c];
+            for i in 0..K {
+                let v = t2[i + K * c] * g;
+                p2[i + (K + c) * n] = v;
+                p2[K + c + i * n] = v;
+            }
+            for r in 0..m {
+                p2[K + r + (K + c) * n] = w.phi22[r] * ps[K + r + (K + c) * n] * g;
+            }
+        }
+        // P = (P₂ + P₂ᵀ)/2 + QΔt/2.
+        let p = self.p.as_mut_slice();
+        for c in 0..n {
+            for r in 0..=c {
+                let v = 0.5 * (p2[r + c * n] + p2[c + r * n]);
+                p[r + c * n] = v;
+                p[c + r * n] = v;
+            }
+        }
+        let p = &mut self.p;
+        for r in 0..3 {
+            for c in 0..3 {
+                p[(VEL + r, VEL + c)] += hdt * q_vel[(r, c)];
+                p[(ATT + r, ATT + c)] += hdt * q_att[(r, c)];
+            }
+        }
+        for j in 0..m {
+            p[(K + j, K + j)] += hdt * w.q_diag[j];
+        }
+    }
+
+    /// One measurement update z = H δx + v, v ~ N(0, diag(r)): the NIS
+    /// zᵀS⁻¹z of the whole measurement against the gate, then (when
+    /// accepted) δx̂ into `work.dx` and P updated. Returns (NIS, accepted).
+    fn update(&mut self, z: &[f64], h: &DMatrix<f64>, r: &[f64]) -> (f64, bool) {
+        if self.cfg.dense_reference {
+            return self.update_dense(z, h, r);
+        }
+        let n = self.p.nrows();
+        let mz = z.len();
+        // U = P Hᵀ over H's non-zero entries (GNSS and baro rows are sparse).
+        let w = &mut self.work;
+        w.u.clear();
+        w.u.resize(n * mz, 0.0);
+        let ps = self.p.as_slice();
+        for i in 0..mz {
+            let ui = &mut w.u[i * n..(i + 1) * n];
+            for l in 0..n {
+                let hil = h[(i, l)];
+                if hil != 0.0 {
+                    for (u, &pv) in ui.iter_mut().zip(&ps[l * n..(l + 1) * n]) {
+                        *u += pv * hil;
+                    }
+                }
+            }
+        }
+        let hu = |w: &Work, i: usize, j: usize| -> f64 {
+            (0..n)
+                .filter(|&l| h[(i, l)] != 0.0)
+                .map(|l| h[(i, l)] * w.u[l + j * n])
+                .sum()
+        };
+        let nis = if mz == 1 {
+            let s = hu(w, 0, 0) + r[0];
+            if s.is_nan() || s <= 0.0 {
+                return (f64::NAN, false);
+            }
+            z[0] * z[0] / s
+        } else {
+            let s = DMatrix::from_fn(mz, mz, |i, j| {
+                let v = 0.5 * (hu(w, i, j) + hu(w, j, i));
+                if i == j {
+                    v + r[i]
+                } else {
+                    v
+                }
+            });
+            let Some(chol) = s.cholesky() else {
+                return (f64::NAN, false);
+            };
+            let zv = DVector::from_column_slice(z);
+            zv.dot(&chol.solve(&zv))
+        };
+        if nis.is_nan() || nis > self.gate[mz.min(6)] {
+            return (nis, false);
+        }
+        // Sequential scalar updates: with R diagonal, exactly the batch
+        // update (Bierman 1977, §II.2; Groves §3.2.7); no inverse, and the
+        // scalar Joseph form P − k uᵀ − u kᵀ + s k kᵀ (u = P hᵀ, s = hu + r,
+        // k = u/s) is computed on one triangle and mirrored: P stays exactly
+        // symmetric.
+        let Work {
+            u: wu,
+            k,
+            ui: u,
+            dx,
+            ..
+        } = &mut self.work;
+        dx.iter_mut().for_each(|x| *x = 0.0);
+        for i in 0..mz {
+            if i == 0 {
+                u.copy_from_slice(&wu[..n]);
+            } else {
+                let ps = self.p.as_slice();
+                u.iter_mut().for_each(|x| *x = 0.0);
+                for l in 0..n {
+                    let hil = h[(i, l)];
+                    if hil != 0.0 {
+                        for (uu, &pv) in u.iter_mut().zip(&ps[l * n..(l + 1) * n]) {
+                            *uu += pv * hil;
+                        }
+                    }
+                }
+            }
+            let mut s = r[i];
+            let mut hdx = 0.0;
+            for l in 0..n {
+                let hil = h[(i, l)];
+                if hil != 0.0 {
+                    s += hil * u[l];
+                    hdx += hil * dx[l];
+                }
+            }
+            let innov = z[i] - hdx;
+            for l in 0..n {
+                k[l] = u[l] / s;
+                dx[l] += k[l] * innov;
+            }
+            let p = self.p.as_mut_slice();
+            for c in 0..n {
+                let (kc, uc, skc) = (k[c], u[c], s * k[c]);
+                for rr in 0..=c {
+                    let v = p[rr + c * n] - k[rr] * uc - u[rr] * kc + skc * k[rr];
+                    p[rr + c * n] = v;
+                    p[c + rr * n] = v;
+                }
+            }
+        }
+        (nis, true)
+    }
+
+    /// The reference update: the batch Joseph form with dense matrices.
+    fn update_dense(&mut self, z: &[f64], h: &DMatrix<f64>, r: &[f64]) -> (f64, bool) {
+        let z = DVector::from_column_slice(z);
+        let r = DMatrix::from_diagonal(&DVector::from_column_slice(r));
         let ph = &self.p * h.transpose();
         let s = h * &ph + r;
         let Some(chol) = s.clone().cholesky() else {
-            return (f64::NAN, None);
+            return (f64::NAN, false);
         };
-        let s_inv_z = chol.solve(z);
+        let s_inv_z = chol.solve(&z);
         let nis = z.dot(&s_inv_z);
         let m = z.len().min(6);
         if nis.is_nan() || nis > self.gate[m] {
-            return (nis, None);
+            return (nis, false);
         }
         // K = P Hᵀ S⁻¹ (S symmetric: Kᵀ = S⁻¹ H P).
         let k = chol.solve(&ph.transpose()).transpose();
@@ -367,15 +686,20 @@ impl Ekf {
         let ks = &k * &s;
         let p = &self.p - &k * ph.transpose() - &ph * k.transpose() + ks * k.transpose();
         self.p = 0.5 * (&p + p.transpose());
-        (nis, Some(dx))
+        self.work.dx.copy_from_slice(dx.as_slice());
+        (nis, true)
     }
 
     /// Feed a correction back: the navigation errors into the SINS state
     /// (truth = estimate − error), the sensor-error residuals into the
     /// estimates the IMU output is corrected with.
-    fn feedback(&mut self, earth: &Earth, nav: &mut NavState, dx: &DVector<f64>) {
+    /// The correction is the last accepted update's (`work.dx`).
+    fn feedback(&mut self, earth: &Earth, nav: &mut NavState) {
+        let dx = &self.work.dx;
         correct_nav(earth, nav, dx);
-        self.last_dx = Some(dx.rows(0, 9).into_owned());
+        let mut nav_dx = [0.0; NAV_DIM];
+        nav_dx.copy_from_slice(&dx[..NAV_DIM]);
+        self.last_dx = Some(nav_dx);
         let v3 = |i: usize| V3::new(dx[i], dx[i + 1], dx[i + 2]);
         self.gyro_bias += v3(BG);
         self.accel_bias += v3(BA);
@@ -415,7 +739,7 @@ impl Ekf {
         let d = earth.enu_offset_m(nav.lat, nav.lon, nav.alt_m, m.lat, m.lon, m.alt_m);
         let w_in = earth.omega_ie_n(nav.lat) + earth.transport_rate(nav.lat, nav.alt_m, &nav.v_n);
         let v_ant = nav.v_n + nav.c_nb * omega_ib_b.cross(lever_b) - w_in.cross(&cl);
-        let mut z = DVector::zeros(6);
+        let mut z = [0.0; 6];
         for a in 0..3 {
             z[a] = d[a] + cl[a] - nav.v_n[a] * lag;
             z[3 + a] = v_ant[a] - m.v_n[a];
@@ -425,17 +749,18 @@ impl Ekf {
         let mut h = DMatrix::zeros(6, self.model.dim());
         h.rows_mut(0, 3).copy_from(&hp);
         h.rows_mut(3, 3).copy_from(&hv);
-        let mut r = DMatrix::zeros(6, 6);
+        let mut r = [0.0; 6];
         for a in 0..3 {
-            r[(a, a)] = m.pos_sd_m[a].max(self.cfg.min_pos_sd_m).powi(2);
-            r[(3 + a, 3 + a)] = m.vel_sd_m_s[a].max(self.cfg.min_vel_sd_m_s).powi(2);
+            r[a] = m.pos_sd_m[a].max(self.cfg.min_pos_sd_m).powi(2);
+            r[3 + a] = m.vel_sd_m_s[a].max(self.cfg.min_vel_sd_m_s).powi(2);
         }
-        let (nis, dx) = self.update(&z, &h, &r);
+        let (nis, ok) = self.update(&z, &h, &r);
         self.stats.nis_gnss = nis;
-        self.stats.gnss_ok = dx.is_some();
-        match dx {
-            Some(dx) => self.feedback(earth, nav_now, &dx),
-            None => self.stats.gnss_rejected += 1,
+        self.stats.gnss_ok = ok;
+        if ok {
+            self.feedback(earth, nav_now);
+        } else {
+            self.stats.gnss_rejected += 1;
         }
     }
 
@@ -454,14 +779,15 @@ impl Ekf {
         t_valid_s: f64,
     ) {
         let lag = t_valid_at - t_valid_s;
-        let z = DVector::from_element(1, nav_valid.alt_m - nav_valid.v_n.z * lag - alt_m);
+        let z = [nav_valid.alt_m - nav_valid.v_n.z * lag - alt_m];
         let h = self.model.h_baro_height();
-        let r = DMatrix::from_element(1, 1, sd_m.max(self.cfg.min_baro_sd_m).powi(2));
-        let (nis, dx) = self.update(&z, &h, &r);
+        let r = [sd_m.max(self.cfg.min_baro_sd_m).powi(2)];
+        let (nis, ok) = self.update(&z, &h, &r);
         self.stats.nis_baro = nis;
-        match dx {
-            Some(dx) => self.feedback(earth, nav, &dx),
-            None => self.stats.baro_rejected += 1,
+        if ok {
+            self.feedback(earth, nav);
+        } else {
+            self.stats.baro_rejected += 1;
         }
     }
 
@@ -542,13 +868,12 @@ impl Ekf {
         // A noiseless, error-free sensor still gets a floor (S invertible):
         // 0.01° (a hundredth of the HMC5883L class's noise).
         let var = var.max(0.01f64.to_radians().powi(2));
-        let z = DVector::from_element(1, dz);
-        let r = DMatrix::from_element(1, 1, var);
-        let (nis, dx) = self.update(&z, &h, &r);
+        let (nis, ok) = self.update(&[dz], &h, &[var]);
         self.stats.nis_mag = nis;
-        match dx {
-            Some(dx) => self.feedback(earth, nav, &dx),
-            None => self.stats.mag_rejected += 1,
+        if ok {
+            self.feedback(earth, nav);
+        } else {
+            self.stats.mag_rejected += 1;
         }
     }
 
@@ -586,14 +911,20 @@ impl Ekf {
 /// Remove the navigation part of an error estimate `dx` (δr, δv, φ first)
 /// from a SINS state: truth = estimate − error; c_est = (I − [φ×]) c_true →
 /// c_true = exp([φ×]) c_est.
-pub fn correct_nav(earth: &Earth, nav: &mut NavState, dx: &DVector<f64>) {
+pub fn correct_nav(earth: &Earth, nav: &mut NavState, dx: &[f64]) {
+    let phi = V3::new(dx[ATT], dx[ATT + 1], dx[ATT + 2]);
+    correct_nav_with(earth, nav, dx, &dcm_from_rotvec(&phi));
+}
+
+/// [`correct_nav`] with the attitude correction exp([φ×]) given (the same
+/// for every stored state of one correction: computed once).
+pub fn correct_nav_with(earth: &Earth, nav: &mut NavState, dx: &[f64], rot: &M3) {
     let (rho1, rho2) = earth.radii(nav.lat);
     nav.lat -= dx[POS + 1] / (rho1 + nav.alt_m);
     nav.lon -= dx[POS] / ((rho2 + nav.alt_m) * nav.lat.cos());
     nav.alt_m -= dx[POS + 2];
     nav.v_n -= V3::new(dx[VEL], dx[VEL + 1], dx[VEL + 2]);
-    let phi = V3::new(dx[ATT], dx[ATT + 1], dx[ATT + 2]);
-    nav.c_nb = orthonormalise(&(dcm_from_rotvec(&phi) * nav.c_nb));
+    nav.c_nb = orthonormalise(&(rot * nav.c_nb));
 }
 
 /// χ²(m) quantile at probability p: Wilson–Hilferty,

@@ -131,8 +131,10 @@ impl Aiding {
     /// the current one's to first order).
     fn shift_history(&mut self, earth: &crate::earth::Earth) {
         if let Some(dx) = self.ekf.last_dx.take() {
+            let phi = V3::new(dx[6], dx[7], dx[8]);
+            let rot = crate::attitude::dcm_from_rotvec(&phi);
             for (_, s) in self.history.iter_mut() {
-                filter::correct_nav(earth, s, &dx);
+                filter::correct_nav_with(earth, s, &dx, &rot);
             }
         }
     }

@@ -1,0 +1,200 @@
+//! The filter's block-structured propagation and sequential scalar updates
+//! against the straightforward dense implementation (`EkfConfig::
+//! dense_reference`: F, Q, Φ, Q_d as n × n matrices, the batch Joseph update
+//! with S⁻¹ by Cholesky): the same navigator fed the same IMU samples and
+//! measurements over a 5-min flight of S-turns, covariance at every IMU step,
+//! GNSS with a lever arm, barometer and magnetometer updates.
+
+mod common;
+
+use common::generate;
+use insloop_core::attitude::V3;
+use insloop_core::earth::Earth;
+use insloop_core::errmodel::nav_error_state;
+use insloop_core::imu::ImuConfig;
+use insloop_core::ins::{Algorithm, Ins, SampleForm, VerticalChannel};
+use insloop_core::navigator::filter::{Ekf, EkfConfig};
+use insloop_core::navigator::{Aiding, ImuSample, Navigator};
+use insloop_core::sensors::baro::BaroMeasurement;
+use insloop_core::sensors::gnss::GnssMeasurement;
+use insloop_core::sensors::magnetometer::MagMeasurement;
+use insloop_core::sensors::wmm::Wmm;
+use insloop_core::sensors::Measurements;
+use insloop_core::thermal::Compensator;
+
+/// 5 min of ±30° S-turns at 50 m/s (as tests/replay_aided.rs).
+fn s_turns() -> String {
+    let mut s = String::from(
+        "[start]\nlat_deg = 55.0\nlon_deg = 37.0\nalt_m = 1000.0\nspeed_m_s = 50.0\nheading_deg = 30.0\n",
+    );
+    for _ in 0..2 {
+        s.push_str("[[segment]]\nkind = \"turn\"\nduration_s = 60.0\ntransition_s = 5.0\nbank_deg = 30.0\n");
+        s.push_str("[[segment]]\nkind = \"straight\"\nduration_s = 15.0\n");
+        s.push_str("[[segment]]\nkind = \"turn\"\nduration_s = 60.0\ntransition_s = 5.0\nbank_deg = -30.0\n");
+        s.push_str("[[segment]]\nkind = \"straight\"\nduration_s = 15.0\n");
+    }
+    s
+}
+
+fn navigator(
+    earth: Earth,
+    data: &insloop_core::trajectory::IdealImuData,
+    imu: &str,
+    scale_factors: bool,
+    dense: bool,
+) -> Navigator {
+    let mut cfg = ImuConfig::preset(imu).unwrap();
+    cfg.gyro.turn_on_bias_sigma_deg_h = [50.0; 3].into();
+    cfg.accel.turn_on_bias_sigma_mg = [2.0; 3].into();
+    if imu == "ideal" {
+        cfg.gyro.arw_deg_rt_h = [0.1; 3].into();
+        cfg.accel.vrw_m_s_rt_h = [0.05; 3].into();
+    }
+    let params = cfg.params("imu").unwrap();
+    let ekf = EkfConfig {
+        covariance_hz: 100.0,
+        scale_factors,
+        magnetometer: true,
+        dense_reference: dense,
+        ..EkfConfig::default()
+    };
+    let ins = Ins::new(
+        earth,
+        data.truth[0],
+        Algorithm::Increments,
+        VerticalChannel::Baro,
+    );
+    Navigator::new(
+        ins,
+        Compensator::disabled(),
+        (V3::zeros(), V3::zeros()),
+        f64::NAN,
+    )
+    .with_aiding(Aiding {
+        ekf: Ekf::new(&ekf, &params, data.dt),
+        gnss_lever_b_m: V3::new(0.3, -0.1, -0.2),
+        use_gnss: true,
+        use_baro: true,
+        history: Default::default(),
+        history_len: 3,
+    })
+}
+
+/// Largest |ΔP_ij| / √(P_ii P_jj) (the difference on the correlation
+/// scale, so that small off-diagonal terms are not divided by themselves),
+/// and the largest state difference in units of the filter's σ: navigation
+/// errors of one solution against the other, and the bias estimates.
+fn compare(earth: &Earth, a: &Navigator, b: &Navigator) -> (f64, f64) {
+    let (fa, fb) = (&a.aiding().unwrap().ekf, &b.aiding().unwrap().ekf);
+    let (pa, pb) = (fa.covariance(), fb.covariance());
+    let n = pa.nrows();
+    let mut dp: f64 = 0.0;
+    for i in 0..n {
+        for j in 0..n {
+            let s = (pb[(i, i)] * pb[(j, j)]).sqrt();
+            dp = dp.max((pa[(i, j)] - pb[(i, j)]).abs() / s);
+        }
+    }
+    let e = nav_error_state(earth, a.state(), b.state());
+    let sd = fb.nav_sd();
+    let mut dx: f64 = 0.0;
+    for i in 0..9 {
+        dx = dx.max(e[i].abs() / sd[i]);
+    }
+    let (ga, aa) = fa.bias_estimates();
+    let (gb, ab) = fb.bias_estimates();
+    for k in 0..3 {
+        dx = dx.max((ga[k] - gb[k]).abs() / pb[(9 + k, 9 + k)].sqrt());
+        dx = dx.max((aa[k] - ab[k]).abs() / pb[(12 + k, 12 + k)].sqrt());
+    }
+    (dp, dx)
+}
+
+#[test]
+fn val_fast_filter_equals_the_dense_reference_over_a_flight() {
+    let data = generate(&s_turns(), 100.0);
+    let earth = Earth::krasovsky();
+    let wmm = Wmm::wmm2025();
+    // Biases the filter has to estimate: gyro 30 °/h, accel 1 mg.
+    let bg = V3::repeat(30.0_f64.to_radians() / 3600.0);
+    let ba = V3::repeat(9.806_65e-3);
+    // 15 states (ideal + white noise), and 39 (tactical: three Gauss–Markov
+    // triads per sensor, plus the scale factors).
+    for (imu, sf, n_expected) in [("ideal", false, 15), ("tactical", true, 39)] {
+        let mut fast = navigator(earth, &data, imu, sf, false);
+        let mut dense = navigator(earth, &data, imu, sf, true);
+        assert_eq!(fast.aiding().unwrap().ekf.covariance().nrows(), n_expected);
+        let (mut worst_p, mut worst_x) = (0.0f64, 0.0f64);
+        for k in 1..data.len() {
+            let s = ImuSample {
+                form: SampleForm::Increments,
+                gyro: data.dtheta_b[k] + bg * data.dt,
+                accel: data.dv_b[k] + ba * data.dt,
+                dt_s: data.dt,
+            };
+            let t = data.t_s[k];
+            let truth = data.truth[k];
+            let mut m = Measurements {
+                t_s: t,
+                ..Measurements::default()
+            };
+            if k % 20 == 0 {
+                m.gnss = Some(GnssMeasurement {
+                    t_valid_s: t,
+                    lat: truth.lat,
+                    lon: truth.lon,
+                    alt_m: truth.alt_m,
+                    v_n: truth.v_n,
+                    pos_sd_m: [0.5, 0.5, 1.0],
+                    vel_sd_m_s: [0.05, 0.05, 0.1],
+                });
+            }
+            if k % 2 == 0 {
+                m.baro = Some(BaroMeasurement {
+                    t_valid_s: t,
+                    pressure_pa: f64::NAN,
+                    pressure_alt_m: truth.alt_m,
+                    pressure_sd_pa: f64::NAN,
+                    pressure_alt_sd_m: 0.5,
+                });
+            }
+            if k % 10 == 5 {
+                let year = 2026.0 + t / (365.25 * 86400.0);
+                let b_n = wmm.field_enu_nt(truth.lat, truth.lon, truth.alt_m, year);
+                m.mag = Some(MagMeasurement {
+                    t_valid_s: t,
+                    b_s_nt: truth.c_nb.transpose() * b_n,
+                    noise_sd_nt: [200.0; 3],
+                    decimal_year: year,
+                });
+            }
+            for nav in [&mut fast, &mut dense] {
+                nav.propagate(&s, f64::NAN);
+                nav.aid(&m);
+            }
+            if k % 1000 == 0 || k + 1 == data.len() {
+                let (dp, dx) = compare(&earth, &fast, &dense);
+                worst_p = worst_p.max(dp);
+                worst_x = worst_x.max(dx);
+            }
+        }
+        let st = fast.aiding().unwrap().ekf.stats;
+        let sd = dense.aiding().unwrap().ekf.stats;
+        eprintln!(
+            "{n_expected} states: max |ΔP|/σσ {worst_p:.2e}, max |Δx|/σ {worst_x:.2e}; rejected gnss {} baro {} mag {} (dense {} {} {})",
+            st.gnss_rejected, st.baro_rejected, st.mag_rejected, sd.gnss_rejected, sd.baro_rejected, sd.mag_rejected
+        );
+        // Every kind of update ran, none gated out (the measurements are
+        // the truth).
+        assert!(st.nis_gnss.is_finite() && st.nis_baro.is_finite() && st.nis_mag.is_finite());
+        assert_eq!(st.gnss_rejected + st.baro_rejected + st.mag_rejected, 0);
+        assert!(
+            worst_p < 1e-9,
+            "{n_expected} states: P differs by {worst_p:e}"
+        );
+        assert!(
+            worst_x < 1e-9,
+            "{n_expected} states: state differs by {worst_x:e} σ"
+        );
+    }
+}
