@@ -123,6 +123,9 @@ fn val_fast_filter_equals_the_dense_reference_over_a_flight() {
     for (imu, sf, n_expected) in [("ideal", false, 15), ("tactical", true, 39)] {
         let mut fast = navigator(earth, &data, imu, sf, false);
         let mut dense = navigator(earth, &data, imu, sf, true);
+        // The fast path without the AVX code: the same bits.
+        let mut plain = navigator(earth, &data, imu, sf, false);
+        plain.aiding_mut().unwrap().ekf.set_avx(false);
         assert_eq!(fast.aiding().unwrap().ekf.covariance().nrows(), n_expected);
         let (mut worst_p, mut worst_x) = (0.0f64, 0.0f64);
         for k in 1..data.len() {
@@ -168,7 +171,7 @@ fn val_fast_filter_equals_the_dense_reference_over_a_flight() {
                     decimal_year: year,
                 });
             }
-            for nav in [&mut fast, &mut dense] {
+            for nav in [&mut fast, &mut dense, &mut plain] {
                 nav.propagate(&s, f64::NAN);
                 nav.aid(&m);
             }
@@ -178,6 +181,17 @@ fn val_fast_filter_equals_the_dense_reference_over_a_flight() {
                 worst_x = worst_x.max(dx);
             }
         }
+        let (pf, pp) = (
+            fast.aiding().unwrap().ekf.covariance(),
+            plain.aiding().unwrap().ekf.covariance(),
+        );
+        assert!(
+            pf.iter()
+                .zip(pp.iter())
+                .all(|(a, b)| a.to_bits() == b.to_bits()),
+            "the AVX and plain covariance steps differ"
+        );
+        assert_eq!(fast.state(), plain.state());
         let st = fast.aiding().unwrap().ekf.stats;
         let sd = dense.aiding().unwrap().ekf.stats;
         eprintln!(

@@ -218,22 +218,24 @@ pub struct Ekf {
 struct Work {
     /// F's navigation-row, sensor-column block B (9 × m).
     b: DMatrix<f64>,
-    /// Φ₁₂ (9 × m) and T₂ = Φ₁₁M₁₂ + Φ₁₂M₂₂ (9 × m).
-    phi12: DMatrix<f64>,
-    t2: DMatrix<f64>,
+    /// Φ₁₂ and T₂ = Φ₁₁M₁₂ + Φ₁₂M₂₂, by columns (9 × m).
+    phi12: Vec<[f64; K]>,
+    t2: Vec<[f64; K]>,
     /// Φ₂₂ (diagonal, m).
     phi22: Vec<f64>,
     /// F's sensor diagonal and Q's (constants of the model), m each.
     f_diag: Vec<f64>,
     q_diag: Vec<f64>,
-    /// Φ P Φᵀ before symmetrisation (n × n).
-    p2: DMatrix<f64>,
     /// P Hᵀ (n × m_z, column-major), the correction δx̂ (n), and the
     /// sequential update's gain and P hᵀ (n each).
     u: Vec<f64>,
     dx: Vec<f64>,
     k: Vec<f64>,
     ui: Vec<f64>,
+    /// The barometric height's H (constant).
+    h_baro: DMatrix<f64>,
+    /// The CPU has AVX (the covariance step uses it).
+    avx: bool,
     /// Markov decay factors e^(−Δt/τ) for the interval `decay_dt`.
     decay_dt: f64,
     gyro_decay: Vec<V3>,
@@ -278,16 +280,20 @@ impl Ekf {
         let m = n - NAV_DIM;
         let work = Work {
             b: DMatrix::zeros(NAV_DIM, m),
-            phi12: DMatrix::zeros(NAV_DIM, m),
-            t2: DMatrix::zeros(NAV_DIM, m),
+            phi12: vec![[0.0; K]; m],
+            t2: vec![[0.0; K]; m],
             phi22: vec![0.0; m],
             f_diag: model.sensor_diagonal(),
             q_diag: model.q_sensor_diagonal(),
-            p2: DMatrix::zeros(n, n),
             u: Vec::with_capacity(6 * n),
             dx: vec![0.0; n],
             k: vec![0.0; n],
             ui: vec![0.0; n],
+            h_baro: model.h_baro_height(),
+            #[cfg(target_arch = "x86_64")]
+            avx: std::is_x86_feature_detected!("avx"),
+            #[cfg(not(target_arch = "x86_64"))]
+            avx: false,
             decay_dt: f64::NAN,
             gyro_decay: vec![V3::zeros(); model.gyro.markov.len()],
             accel_decay: vec![V3::zeros(); model.accel.markov.len()],
@@ -419,137 +425,11 @@ impl Ekf {
     /// T₁ = Φ₁₁M₁₁ + Φ₁₂M₂₁, T₂ = Φ₁₁M₁₂ + Φ₁₂M₂₂.
     /// O(9²m + 9m²) instead of 2n³ (m = n − 9), no allocation.
     fn propagate_blocks(&mut self, earth: &Earth, nav: &NavState, f_b: &V3, w_b: &V3, dt: f64) {
-        const K: usize = NAV_DIM;
-        let n = self.p.nrows();
-        let m = n - K;
-        let a = self.model.nav_block(earth, nav, f_b);
-        let w = &mut self.work;
-        self.model.sensor_coupling(&nav.c_nb, f_b, w_b, &mut w.b);
+        let a = cols(&self.model.nav_block(earth, nav, f_b));
+        self.model
+            .sensor_coupling(&nav.c_nb, f_b, w_b, &mut self.work.b);
         let (q_vel, q_att) = self.model.q_nav_blocks(nav);
-        let hdt = 0.5 * dt;
-
-        let adt = a * dt;
-        let phi11: NavMatrix = NavMatrix::identity() + adt + 0.5 * (adt * adt);
-        {
-            let b = w.b.as_slice();
-            let phi12 = w.phi12.as_mut_slice();
-            let dt2 = 0.5 * dt * dt;
-            for j in 0..m {
-                let dj = w.f_diag[j];
-                let bj = &b[K * j..K * (j + 1)];
-                let mut ab = [0.0; K];
-                for (k, &bkj) in bj.iter().enumerate() {
-                    if bkj != 0.0 {
-                        for i in 0..K {
-                            ab[i] += a[(i, k)] * bkj;
-                        }
-                    }
-                }
-                for i in 0..K {
-                    phi12[i + K * j] = bj[i] * dt + dt2 * (ab[i] + bj[i] * dj);
-                }
-                let x = dj * dt;
-                w.phi22[j] = 1.0 + x + 0.5 * x * x;
-            }
-        }
-
-        // M = P + QΔt/2 (in place).
-        let p = &mut self.p;
-        for r in 0..3 {
-            for c in 0..3 {
-                p[(VEL + r, VEL + c)] += hdt * q_vel[(r, c)];
-                p[(ATT + r, ATT + c)] += hdt * q_att[(r, c)];
-            }
-        }
-        for j in 0..m {
-            p[(K + j, K + j)] += hdt * w.q_diag[j];
-        }
-
-        let ps = p.as_slice();
-        let phi12 = w.phi12.as_slice();
-        let phi11s = phi11.as_slice();
-        // T₁ = Φ₁₁M₁₁ + Φ₁₂M₂₁ (9 × 9).
-        let m11: NavMatrix = p.fixed_view::<K, K>(0, 0).into_owned();
-        let mut t1 = phi11 * m11;
-        {
-            let t1s = t1.as_mut_slice();
-            for c in 0..K {
-                for j in 0..m {
-                    let x = ps[K + j + c * n];
-                    let col = &phi12[K * j..K * (j + 1)];
-                    for i in 0..K {
-                        t1s[i + K * c] += col[i] * x;
-                    }
-                }
-            }
-        }
-        // T₂ = Φ₁₁M₁₂ + Φ₁₂M₂₂ (9 × m).
-        let t2 = w.t2.as_mut_slice();
-        for c in 0..m {
-            let mcol = &ps[(K + c) * n..(K + c + 1) * n];
-            let mut acc = [0.0; K];
-            for (k, &x) in mcol.iter().enumerate() {
-                let col = if k < K {
-                    &phi11s[K * k..K * (k + 1)]
-                } else {
-                    &phi12[K * (k - K)..K * (k - K + 1)]
-                };
-                for i in 0..K {
-                    acc[i] += col[i] * x;
-                }
-            }
-            t2[K * c..K * (c + 1)].copy_from_slice(&acc);
-        }
-        // The new P into p2: P₁₁ = T₁Φ₁₁ᵀ + T₂Φ₁₂ᵀ, P₁₂ = T₂Φ₂₂,
-        // P₂₂ = Φ₂₂M₂₂Φ₂₂.
-        let p2 = w.p2.as_mut_slice();
-        let t1s = t1.as_slice();
-        for r in 0..K {
-            let mut acc = [0.0; K];
-            for k in 0..K {
-                let x = phi11s[r + K * k];
-                for i in 0..K {
-                    acc[i] += t1s[i + K * k] * x;
-                }
-            }
-            for j in 0..m {
-                let x = phi12[r + K * j];
-                for i in 0..K {
-                    acc[i] += t2[i + K * j] * x;
-                }
-            }
-            p2[r * n..r * n + K].copy_from_slice(&acc);
-        }
-        for c in 0..m {
-            let g = w.phi22[c];
-            for i in 0..K {
-                let v = t2[i + K * c] * g;
-                p2[i + (K + c) * n] = v;
-                p2[K + c + i * n] = v;
-            }
-            for r in 0..m {
-                p2[K + r + (K + c) * n] = w.phi22[r] * ps[K + r + (K + c) * n] * g;
-            }
-        }
-        // P = (P₂ + P₂ᵀ)/2 + QΔt/2.
-        let p = self.p.as_mut_slice();
-        for c in 0..n {
-            for r in 0..=c {
-                let v = 0.5 * (p2[r + c * n] + p2[c + r * n]);
-                p[r + c * n] = v;
-                p[c + r * n] = v;
-            }
-        }
-        let p = &mut self.p;
-        for r in 0..3 {
-            for c in 0..3 {
-                p[(VEL + r, VEL + c)] += hdt * q_vel[(r, c)];
-                p[(ATT + r, ATT + c)] += hdt * q_att[(r, c)];
-            }
-        }
-        for j in 0..m {
-            p[(K + j, K + j)] += hdt * w.q_diag[j];
-        }
+        sandwich(&a, &q_vel, &q_att, dt, &mut self.p, &mut self.work);
     }
 
     /// One measurement update z = H δx + v, v ~ N(0, diag(r)): the NIS
@@ -559,6 +439,23 @@ impl Ekf {
         if self.cfg.dense_reference {
             return self.update_dense(z, h, r);
         }
+        #[cfg(target_arch = "x86_64")]
+        if self.work.avx {
+            // SAFETY: the CPU supports AVX (checked when the filter was built).
+            return unsafe { self.update_seq_avx(z, h, r) };
+        }
+        self.update_seq(z, h, r)
+    }
+
+    /// [`Self::update_seq`] with AVX (the same bits: see [`sandwich`]).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn update_seq_avx(&mut self, z: &[f64], h: &DMatrix<f64>, r: &[f64]) -> (f64, bool) {
+        self.update_seq(z, h, r)
+    }
+
+    #[inline(always)]
+    fn update_seq(&mut self, z: &[f64], h: &DMatrix<f64>, r: &[f64]) -> (f64, bool) {
         let n = self.p.nrows();
         let mz = z.len();
         // U = P Hᵀ over H's non-zero entries (GNSS and baro rows are sparse).
@@ -608,10 +505,9 @@ impl Ekf {
             return (nis, false);
         }
         // Sequential scalar updates: with R diagonal, exactly the batch
-        // update (Bierman 1977, §II.2; Groves §3.2.7); no inverse, and the
+        // update (Bierman 1977, §II.2; Groves §3.2.7); no inverse; the
         // scalar Joseph form P − k uᵀ − u kᵀ + s k kᵀ (u = P hᵀ, s = hu + r,
-        // k = u/s) is computed on one triangle and mirrored: P stays exactly
-        // symmetric.
+        // k = u/s).
         let Work {
             u: wu,
             k,
@@ -649,13 +545,14 @@ impl Ekf {
                 k[l] = u[l] / s;
                 dx[l] += k[l] * innov;
             }
+            // Each term symmetric in (r, c) under IEEE arithmetic
+            // (k_r u_c + u_r k_c and (k_r k_c) s swap to the same
+            // operations), so P stays exactly symmetric column by column.
             let p = self.p.as_mut_slice();
-            for c in 0..n {
-                let (kc, uc, skc) = (k[c], u[c], s * k[c]);
-                for rr in 0..=c {
-                    let v = p[rr + c * n] - k[rr] * uc - u[rr] * kc + skc * k[rr];
-                    p[rr + c * n] = v;
-                    p[c + rr * n] = v;
+            for (c, col) in p.chunks_exact_mut(n).enumerate() {
+                let (kc, uc) = (k[c], u[c]);
+                for ((v, &kr), &ur) in col.iter_mut().zip(k.iter()).zip(u.iter()) {
+                    *v = *v - (kr * uc + ur * kc) + kr * kc * s;
                 }
             }
         }
@@ -780,9 +677,12 @@ impl Ekf {
     ) {
         let lag = t_valid_at - t_valid_s;
         let z = [nav_valid.alt_m - nav_valid.v_n.z * lag - alt_m];
-        let h = self.model.h_baro_height();
+        // H is constant: built once (taken out of the work buffers for the
+        // update, which borrows the filter).
+        let h = std::mem::replace(&mut self.work.h_baro, DMatrix::zeros(0, 0));
         let r = [sd_m.max(self.cfg.min_baro_sd_m).powi(2)];
         let (nis, ok) = self.update(&z, &h, &r);
+        self.work.h_baro = h;
         self.stats.nis_baro = nis;
         if ok {
             self.feedback(earth, nav);
@@ -811,6 +711,20 @@ impl Ekf {
             m.pressure_alt_sd_m,
             m.t_valid_s,
         );
+    }
+
+    /// Use the AVX code paths when the CPU has them (`on`) or never: for
+    /// the test that both give the same bits.
+    #[doc(hidden)]
+    pub fn set_avx(&mut self, on: bool) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            self.work.avx = on && std::is_x86_feature_detected!("avx");
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let _ = on;
+        }
     }
 
     /// The filter aids its heading with the magnetometer.
@@ -925,6 +839,177 @@ pub fn correct_nav_with(earth: &Earth, nav: &mut NavState, dx: &[f64], rot: &M3)
     nav.alt_m -= dx[POS + 2];
     nav.v_n -= V3::new(dx[VEL], dx[VEL + 1], dx[VEL + 2]);
     nav.c_nb = orthonormalise(&(rot * nav.c_nb));
+}
+
+/// P ← Φ (P + QΔt/2) Φᵀ + QΔt/2 by blocks (see `Ekf::propagate_blocks`),
+/// with the AVX instruction set where the CPU has it: the same operations
+/// element by element (no FMA, no reassociation), so the same bits either
+/// way; only the vector width differs.
+fn sandwich(a: &Cols9, q_vel: &M3, q_att: &M3, dt: f64, p: &mut DMatrix<f64>, w: &mut Work) {
+    #[cfg(target_arch = "x86_64")]
+    if w.avx {
+        // SAFETY: the CPU supports AVX (checked at run time when the filter
+        // was built).
+        unsafe { sandwich_avx(a, q_vel, q_att, dt, p, w) };
+        return;
+    }
+    sandwich_body(a, q_vel, q_att, dt, p, w);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn sandwich_avx(
+    a: &Cols9,
+    q_vel: &M3,
+    q_att: &M3,
+    dt: f64,
+    p: &mut DMatrix<f64>,
+    w: &mut Work,
+) {
+    sandwich_body(a, q_vel, q_att, dt, p, w);
+}
+
+#[inline(always)]
+fn sandwich_body(a: &Cols9, q_vel: &M3, q_att: &M3, dt: f64, p: &mut DMatrix<f64>, w: &mut Work) {
+    let n = p.nrows();
+    let m = n - K;
+    let hdt = 0.5 * dt;
+    // Φ₁₁ = I + AΔt + (AΔt)²/2.
+    let adt = a.map(|c| c.map(|x| x * dt));
+    let a2 = mul9(&adt, &adt);
+    let mut phi11 = [[0.0; K]; K];
+    for j in 0..K {
+        for i in 0..K {
+            phi11[j][i] = adt[j][i] + 0.5 * a2[j][i];
+        }
+        phi11[j][j] += 1.0;
+    }
+    // Φ₁₂ = BΔt + (AB + BD)Δt²/2, Φ₂₂ = 1 + dΔt + (dΔt)²/2.
+    let dt2 = 0.5 * dt * dt;
+    for (j, bj) in w.b.as_slice().chunks_exact(K).enumerate() {
+        let dj = w.f_diag[j];
+        let mut ab = [0.0; K];
+        for (k, &bkj) in bj.iter().enumerate() {
+            if bkj != 0.0 {
+                for i in 0..K {
+                    ab[i] += a[k][i] * bkj;
+                }
+            }
+        }
+        let col = &mut w.phi12[j];
+        for i in 0..K {
+            col[i] = bj[i] * dt + dt2 * (ab[i] + bj[i] * dj);
+        }
+        let x = dj * dt;
+        w.phi22[j] = 1.0 + x + 0.5 * x * x;
+    }
+
+    // M = P + QΔt/2 (in place).
+    for r in 0..3 {
+        for c in 0..3 {
+            p[(VEL + r, VEL + c)] += hdt * q_vel[(r, c)];
+            p[(ATT + r, ATT + c)] += hdt * q_att[(r, c)];
+        }
+    }
+    for j in 0..m {
+        p[(K + j, K + j)] += hdt * w.q_diag[j];
+    }
+
+    // T₁ = Φ₁₁M₁₁ + Φ₁₂M₂₁ (9 × 9), T₂ = Φ₁₁M₁₂ + Φ₁₂M₂₂ (9 × m): one
+    // column of M at a time, [Φ₁₁ Φ₁₂] times it.
+    let ps = p.as_slice();
+    let mut t1 = [[0.0; K]; K];
+    for (c, mcol) in ps.chunks_exact(n).enumerate() {
+        let mut acc = [0.0; K];
+        for (k, &x) in mcol[..K].iter().enumerate() {
+            for i in 0..K {
+                acc[i] += phi11[k][i] * x;
+            }
+        }
+        for (col, &x) in w.phi12.iter().zip(&mcol[K..]) {
+            for i in 0..K {
+                acc[i] += col[i] * x;
+            }
+        }
+        if c < K {
+            t1[c] = acc;
+        } else {
+            w.t2[c - K] = acc;
+        }
+    }
+    // P₁₁ = T₁Φ₁₁ᵀ + T₂Φ₁₂ᵀ (symmetrised), P₁₂ = T₂Φ₂₂,
+    // P₂₂ = (Φ₂₂ ⊗ Φ₂₂) ∘ M₂₂ (exactly symmetric, M₂₂ being so), each
+    // then + QΔt/2.
+    let mut p11 = [[0.0; K]; K];
+    for (r, out) in p11.iter_mut().enumerate() {
+        for k in 0..K {
+            let x = phi11[k][r];
+            for i in 0..K {
+                out[i] += t1[k][i] * x;
+            }
+        }
+        for (t2j, phj) in w.t2.iter().zip(&w.phi12) {
+            let x = phj[r];
+            for i in 0..K {
+                out[i] += t2j[i] * x;
+            }
+        }
+    }
+    let ps = p.as_mut_slice();
+    for c in 0..m {
+        let g = w.phi22[c];
+        let col = &mut ps[(K + c) * n..(K + c + 1) * n];
+        for (v, &t) in col[..K].iter_mut().zip(&w.t2[c]) {
+            *v = t * g;
+        }
+        for (v, &gr) in col[K..].iter_mut().zip(&w.phi22) {
+            *v *= gr * g;
+        }
+    }
+    for c in 0..m {
+        for i in 0..K {
+            ps[K + c + i * n] = ps[i + (K + c) * n];
+        }
+    }
+    for c in 0..K {
+        for r in 0..K {
+            ps[r + c * n] = 0.5 * (p11[c][r] + p11[r][c]);
+        }
+    }
+    for r in 0..3 {
+        for c in 0..3 {
+            p[(VEL + r, VEL + c)] += hdt * q_vel[(r, c)];
+            p[(ATT + r, ATT + c)] += hdt * q_att[(r, c)];
+        }
+    }
+    for j in 0..m {
+        p[(K + j, K + j)] += hdt * w.q_diag[j];
+    }
+}
+
+/// The navigation block's size.
+const K: usize = NAV_DIM;
+
+/// A 9 × 9 matrix by columns.
+type Cols9 = [[f64; K]; K];
+
+#[inline(always)]
+fn cols(a: &NavMatrix) -> Cols9 {
+    std::array::from_fn(|j| std::array::from_fn(|i| a[(i, j)]))
+}
+
+/// a · b by columns (the inner loop runs down a column: vectorised).
+#[inline(always)]
+fn mul9(a: &Cols9, b: &Cols9) -> Cols9 {
+    let mut c = [[0.0; K]; K];
+    for (cj, bj) in c.iter_mut().zip(b) {
+        for (ak, &x) in a.iter().zip(bj) {
+            for i in 0..K {
+                cj[i] += ak[i] * x;
+            }
+        }
+    }
+    c
 }
 
 /// χ²(m) quantile at probability p: Wilson–Hilferty,

@@ -20,7 +20,7 @@
 
 pub mod filter;
 
-use crate::attitude::V3;
+use crate::attitude::{M3, V3};
 use crate::control::NavInput;
 use crate::imu::SensorPerturbation;
 use crate::ins::{Ins, SampleForm, VerticalRef};
@@ -107,35 +107,78 @@ pub struct Aiding {
     pub use_baro: bool,
     /// Use GNSS updates.
     pub use_gnss: bool,
-    /// Past SINS states (time, state), newest last, kept for
-    /// `history_len` steps: delayed measurements are compared with the
-    /// state at their time of validity.
-    pub history: std::collections::VecDeque<(f64, NavState)>,
+    /// Past SINS states, kept for `history_len` steps: delayed
+    /// measurements are compared with the state at their time of validity.
+    pub history: History,
     pub history_len: usize,
 }
 
-impl Aiding {
-    /// The stored state nearest to (not after) `t_valid` (the oldest if
-    /// none is that old) and its time.
-    fn state_at(&self, t_valid: f64) -> (f64, NavState) {
-        let mut best = self.history[0];
-        for &(t, s) in &self.history {
-            if t <= t_valid + 1e-9 {
-                best = (t, s);
+/// Past SINS states (time, state), newest last, with the filter's
+/// corrections since each was stored applied to it lazily: every
+/// correction is logged once, and a stored state takes the ones it missed,
+/// in order, only when a measurement asks for it (the same operations, in
+/// the same order, as correcting every stored state at once; most are never
+/// asked for).
+#[derive(Clone, Debug, Default)]
+pub struct History {
+    /// (time, state, number of corrections it has had), oldest first.
+    states: std::collections::VecDeque<(f64, NavState, u64)>,
+    /// The logged corrections (navigation part δr, δv, φ and exp([φ×])),
+    /// `first` the count of the oldest kept.
+    corrections: std::collections::VecDeque<([f64; 9], M3)>,
+    first: u64,
+    total: u64,
+}
+
+impl History {
+    /// Store the current state at `t_s`, keeping at most `len`.
+    fn push(&mut self, t_s: f64, s: NavState, len: usize) {
+        if self.states.len() >= len.max(1) {
+            self.states.pop_front();
+            // Corrections no kept state still needs.
+            let need = self.states.iter().map(|e| e.2).min().unwrap_or(self.total);
+            while self.first < need {
+                self.corrections.pop_front();
+                self.first += 1;
             }
         }
-        best
+        self.states.push_back((t_s, s, self.total));
     }
 
-    /// Apply the last feedback to the stored states too (their errors are
-    /// the current one's to first order).
-    fn shift_history(&mut self, earth: &crate::earth::Earth) {
-        if let Some(dx) = self.ekf.last_dx.take() {
-            let phi = V3::new(dx[6], dx[7], dx[8]);
-            let rot = crate::attitude::dcm_from_rotvec(&phi);
-            for (_, s) in self.history.iter_mut() {
-                filter::correct_nav_with(earth, s, &dx, &rot);
+    /// Log a correction that was fed back into the current state.
+    fn correct(&mut self, dx: [f64; 9]) {
+        let rot = crate::attitude::dcm_from_rotvec(&V3::new(dx[6], dx[7], dx[8]));
+        self.corrections.push_back((dx, rot));
+        self.total += 1;
+    }
+
+    /// The stored state nearest to (not after) `t_valid` (the oldest if
+    /// none is that old), brought up to date with the corrections since it
+    /// was stored, and its time.
+    fn state_at(&mut self, earth: &crate::earth::Earth, t_valid: f64) -> (f64, NavState) {
+        let mut best = 0;
+        for (i, e) in self.states.iter().enumerate() {
+            if e.0 <= t_valid + 1e-9 {
+                best = i;
             }
+        }
+        let (first, total) = (self.first, self.total);
+        let e = &mut self.states[best];
+        for k in e.2..total {
+            let (dx, rot) = &self.corrections[(k - first) as usize];
+            filter::correct_nav_with(earth, &mut e.1, dx, rot);
+        }
+        e.2 = total;
+        (e.0, e.1)
+    }
+}
+
+impl Aiding {
+    /// Log the last feedback for the stored states (their errors are the
+    /// current one's to first order).
+    fn shift_history(&mut self) {
+        if let Some(dx) = self.ekf.last_dx.take() {
+            self.history.correct(dx);
         }
     }
 }
@@ -242,13 +285,10 @@ impl Navigator {
         }
         if let Some(f) = &mut self.aiding {
             let earth = self.ins.earth;
-            if f.history.len() >= f.history_len.max(1) {
-                f.history.pop_front();
-            }
-            f.history.push_back((m.t_s, *self.ins.state()));
+            f.history.push(m.t_s, *self.ins.state(), f.history_len);
             if let (true, Some(g)) = (f.use_gnss, &m.gnss) {
                 let lever = f.gnss_lever_b_m;
-                let (tv, sv) = f.state_at(g.t_valid_s);
+                let (tv, sv) = f.history.state_at(&earth, g.t_valid_s);
                 f.ekf.update_gnss(
                     &earth,
                     self.ins.state_mut(),
@@ -258,17 +298,17 @@ impl Navigator {
                     &lever,
                     g,
                 );
-                f.shift_history(&earth);
+                f.shift_history();
             }
             if let (true, Some(b)) = (f.use_baro, &m.baro) {
-                let (tv, sv) = f.state_at(b.t_valid_s);
+                let (tv, sv) = f.history.state_at(&earth, b.t_valid_s);
                 f.ekf.update_baro(&earth, self.ins.state_mut(), &sv, tv, b);
-                f.shift_history(&earth);
+                f.shift_history();
             }
             if let (true, Some(g)) = (f.ekf.uses_magnetometer(), &m.mag) {
-                let (_, sv) = f.state_at(g.t_valid_s);
+                let (_, sv) = f.history.state_at(&earth, g.t_valid_s);
                 f.ekf.update_mag(&earth, self.ins.state_mut(), &sv, g);
-                f.shift_history(&earth);
+                f.shift_history();
             }
         }
     }
