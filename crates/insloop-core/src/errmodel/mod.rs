@@ -314,10 +314,18 @@ impl ErrorModel {
     /// accelerometer errors, −C_nb into φ̇ from the gyro errors (scale
     /// factors times the sensed f_b, ω_ib^b). Zero elsewhere.
     pub fn sensor_coupling(&self, c: &M3, f_b: &V3, omega_ib_b: &V3, b: &mut DMatrix<f64>) {
-        debug_assert_eq!(b.shape(), (NAV_DIM, self.dim() - NAV_DIM));
-        b.fill(0.0);
+        assert_eq!(b.shape(), (NAV_DIM, self.dim() - NAV_DIM));
+        let s = b.as_mut_slice();
+        s.fill(0.0);
+        // Column-major 9-row storage, written directly (this runs at every
+        // covariance step).
         let mut put = |r: usize, col: usize, m: &M3| {
-            b.fixed_view_mut::<3, 3>(r, col - NAV_DIM).copy_from(m);
+            for cc in 0..3 {
+                let dst = &mut s[NAV_DIM * (col - NAV_DIM + cc) + r..][..3];
+                for (rr, v) in dst.iter_mut().enumerate() {
+                    *v = m[(rr, cc)];
+                }
+            }
         };
         put(VEL, BA, c);
         put(ATT, BG, &(-c));

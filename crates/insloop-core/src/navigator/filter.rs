@@ -12,11 +12,15 @@
 //!   Q_d = (Φ Q Φᵀ + Q)Δt/2 (trapezoid; Groves eq. 14.52 ff.): second order,
 //!   valid for Δt ≪ the shortest Markov τ and ≪ the Schuler period, which a
 //!   rate of ≥ 10 Hz guarantees (the exact Van Loan form of
-//!   `errmodel::discretise` costs a 2n × 2n exponential per step).
-//! - Update: K = P Hᵀ S⁻¹, S = H P Hᵀ + R; Joseph form
-//!   P ← (I − KH) P (I − KH)ᵀ + K R Kᵀ (Bucy & Joseph 1968; Groves eq. 3.58),
-//!   evaluated expanded as P − K Uᵀ − U Kᵀ + K S Kᵀ with U = P Hᵀ (the same
-//!   matrix for any K, O(n² m) instead of O(n³)).
+//!   `errmodel::discretise` costs a 2n × 2n exponential per step). Evaluated
+//!   by blocks of F's structure (`propagate_blocks`); the dense n × n form is
+//!   kept as the reference (`EkfConfig::dense_reference`).
+//! - Update: S = H P Hᵀ + R and the NIS for the gate on the whole
+//!   measurement; then, R being diagonal, sequential scalar updates (exactly
+//!   the batch update; Bierman 1977) each in the Joseph form
+//!   P ← (I − khᵀ) P (I − khᵀ)ᵀ + k r kᵀ (Bucy & Joseph 1968; Groves eq.
+//!   3.58), evaluated expanded as P − k uᵀ − u kᵀ + s k kᵀ with u = P h,
+//!   s = hᵀu + r, k = u/s (O(n²) per component, no inverse).
 //! - Gating: a measurement whose normalised innovation squared
 //!   NIS = zᵀ S⁻¹ z exceeds the χ²(m) quantile at `gate_probability` is
 //!   rejected (Groves §17.3.1, innovation filtering).
@@ -887,6 +891,7 @@ fn sandwich_body(a: &Cols9, q_vel: &M3, q_att: &M3, dt: f64, p: &mut DMatrix<f64
     // Φ₁₂ = BΔt + (AB + BD)Δt²/2, Φ₂₂ = 1 + dΔt + (dΔt)²/2.
     let dt2 = 0.5 * dt * dt;
     for (j, bj) in w.b.as_slice().chunks_exact(K).enumerate() {
+        let bj: &[f64; K] = bj.try_into().expect("9-row columns");
         let dj = w.f_diag[j];
         let mut ab = [0.0; K];
         for (k, &bkj) in bj.iter().enumerate() {
@@ -966,14 +971,14 @@ fn sandwich_body(a: &Cols9, q_vel: &M3, q_att: &M3, dt: f64, p: &mut DMatrix<f64
             *v *= gr * g;
         }
     }
-    for c in 0..m {
-        for i in 0..K {
-            ps[K + c + i * n] = ps[i + (K + c) * n];
+    // P₂₁ = P₁₂ᵀ (the same products) and P₁₁, column by column.
+    for (c, col) in ps.chunks_exact_mut(n).take(K).enumerate() {
+        let (top, bottom) = col.split_at_mut(K);
+        for (r, v) in top.iter_mut().enumerate() {
+            *v = 0.5 * (p11[c][r] + p11[r][c]);
         }
-    }
-    for c in 0..K {
-        for r in 0..K {
-            ps[r + c * n] = 0.5 * (p11[c][r] + p11[r][c]);
+        for ((v, t2j), &g) in bottom.iter_mut().zip(&w.t2).zip(&w.phi22) {
+            *v = t2j[c] * g;
         }
     }
     for r in 0..3 {
