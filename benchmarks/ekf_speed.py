@@ -24,7 +24,6 @@ import numpy as np
 
 import insloop
 
-
 REPEATS = 3
 
 

@@ -30,9 +30,7 @@ def test_mag_aiding_records_its_nis_at_the_update_rate():
     assert 28 <= ok.sum() <= 31
     assert (nis[ok] >= 0).all()
     # Without the key the channel exists but holds no update.
-    off = insloop.run(
-        insloop.load_scenario("gnss-outage", {**MAG_ON, "navigation": {"ekf": {}}})
-    )
+    off = insloop.run(insloop.load_scenario("gnss-outage", {**MAG_ON, "navigation": {"ekf": {}}}))
     assert not np.isfinite(off.dataset["nis_mag"].values).any()
 
 
