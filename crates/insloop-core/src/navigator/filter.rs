@@ -12,26 +12,42 @@
 //!   Q_d = (Φ Q Φᵀ + Q)Δt/2 (trapezoid; Groves eq. 14.52 ff.): second order,
 //!   valid for Δt ≪ the shortest Markov τ and ≪ the Schuler period, which a
 //!   rate of ≥ 10 Hz guarantees (the exact Van Loan form of
-//!   `errmodel::discretise` costs a 2n × 2n exponential per step).
-//! - Update: K = P Hᵀ S⁻¹, S = H P Hᵀ + R; Joseph form
-//!   P ← (I − KH) P (I − KH)ᵀ + K R Kᵀ (Bucy & Joseph 1968; Groves eq. 3.58),
-//!   evaluated expanded as P − K Uᵀ − U Kᵀ + K S Kᵀ with U = P Hᵀ (the same
-//!   matrix for any K, O(n² m) instead of O(n³)).
+//!   `errmodel::discretise` costs a 2n × 2n exponential per step). Evaluated
+//!   by blocks of F's structure (`propagate_blocks`); the dense n × n form is
+//!   kept as the reference (`EkfConfig::dense_reference`).
+//! - Update: S = H P Hᵀ + R and the NIS for the gate on the whole
+//!   measurement; then, R being diagonal, sequential scalar updates (exactly
+//!   the batch update; Bierman 1977) each in the Joseph form
+//!   P ← (I − khᵀ) P (I − khᵀ)ᵀ + k r kᵀ (Bucy & Joseph 1968; Groves eq.
+//!   3.58), evaluated expanded as P − k uᵀ − u kᵀ + s k kᵀ with u = P h,
+//!   s = hᵀu + r, k = u/s (O(n²) per component, no inverse).
 //! - Gating: a measurement whose normalised innovation squared
 //!   NIS = zᵀ S⁻¹ z exceeds the χ²(m) quantile at `gate_probability` is
 //!   rejected (Groves §17.3.1, innovation filtering).
+//! - Magnetometer heading (`magnetometer = true`): the body field reading
+//!   levelled with the filter's attitude, m^n = Ĉ b̃^b, its azimuth
+//!   atan2(m_E, m_N) minus the WMM2025 declination at the estimated position
+//!   and the reading's date is the heading error seen by the sensor
+//!   (errmodel::measurement, H_φ = gᵀ[B^n×]); R = gᵀ Ĉ Σ_b Ĉᵀ g (the noise
+//!   levelled and projected) + `mag_iron_sd_deg`² (what the filter does not
+//!   model: residual hard/soft iron, misalignment, the WMM's own error).
+//!   Readings are thinned to `mag_update_hz`: the allowance is a slowly
+//!   varying error, not white, and the sensor's full rate would weight it
+//!   as if it averaged out.
 //! - Latency: a measurement valid at t_v is compared with the SINS state the
 //!   navigator stored at t_v (z and H there) and the correction is applied
 //!   to the current state (the error changes little over the latency).
 
-use crate::attitude::{dcm_from_rotvec, orthonormalise, V3};
+use crate::attitude::{dcm_from_rotvec, orthonormalise, M3, V3};
 use crate::earth::Earth;
-use crate::errmodel::{ErrorModel, ATT, BA, BG, POS, VEL};
+use crate::errmodel::{ErrorModel, NavMatrix, ATT, BA, BG, NAV_DIM, POS, VEL};
 use crate::error::{Error, Result};
 use crate::imu::ImuParams;
 use crate::nav::NavState;
 use crate::sensors::baro::BaroMeasurement;
 use crate::sensors::gnss::GnssMeasurement;
+use crate::sensors::magnetometer::MagMeasurement;
+use crate::sensors::wmm::Wmm;
 use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
@@ -60,6 +76,20 @@ pub struct EkfConfig {
     pub min_vel_sd_m_s: f64,
     /// Floor on the barometric height 1σ, m.
     pub min_baro_sd_m: f64,
+    /// Aid the heading with the magnetometer (needs `[sensors.magnetometer]`).
+    pub magnetometer: bool,
+    /// 1σ heading allowance for the magnetometer errors the filter does not
+    /// model (residual hard and soft iron, misalignment, WMM error), deg:
+    /// added in variance to the sensor noise's.
+    pub mag_iron_sd_deg: f64,
+    /// Rate of the magnetometer heading updates, Hz (readings in between are
+    /// skipped; at most the sensor's rate).
+    pub mag_update_hz: f64,
+    /// Use the straightforward dense n × n implementation (the reference of
+    /// the equivalence tests); not a scenario key.
+    #[serde(skip)]
+    #[schemars(skip)]
+    pub dense_reference: bool,
 }
 
 impl Default for EkfConfig {
@@ -74,6 +104,10 @@ impl Default for EkfConfig {
             min_pos_sd_m: 0.01,
             min_vel_sd_m_s: 0.005,
             min_baro_sd_m: 0.05,
+            magnetometer: false,
+            mag_iron_sd_deg: 0.5,
+            mag_update_hz: 1.0,
+            dense_reference: false,
         }
     }
 }
@@ -111,6 +145,21 @@ impl EkfConfig {
                 return bad(k, format!("{v} must be finite and > 0"));
             }
         }
+        if !(self.mag_iron_sd_deg.is_finite() && (0.0..=30.0).contains(&self.mag_iron_sd_deg)) {
+            return bad(
+                "mag_iron_sd_deg",
+                format!("{} must be within 0–30°", self.mag_iron_sd_deg),
+            );
+        }
+        if !(self.mag_update_hz.is_finite()
+            && self.mag_update_hz > 0.0
+            && self.mag_update_hz <= 1000.0)
+        {
+            return bad(
+                "mag_update_hz",
+                format!("{} must be > 0 and ≤ 1000 Hz", self.mag_update_hz),
+            );
+        }
         Ok(())
     }
 }
@@ -122,10 +171,21 @@ pub struct UpdateStats {
     pub nis_gnss: f64,
     /// NIS of the last barometric update (1 dof).
     pub nis_baro: f64,
+    /// NIS of the last magnetometer heading update (1 dof).
+    pub nis_mag: f64,
     /// The last GNSS epoch was accepted (1) or gated out / absent (0).
     pub gnss_ok: bool,
     pub gnss_rejected: u64,
     pub baro_rejected: u64,
+    pub mag_rejected: u64,
+}
+
+/// What the magnetometer heading update needs: the field model and the
+/// time of the next update.
+#[derive(Clone, Debug)]
+struct MagAiding {
+    wmm: Wmm,
+    next_t_s: f64,
 }
 
 /// The error-state filter of one run.
@@ -148,10 +208,42 @@ pub struct Ekf {
     f_sum: V3,
     dt_sum: f64,
     gate: [f64; 7],
+    mag: Option<Box<MagAiding>>,
+    work: Work,
     pub stats: UpdateStats,
     /// The navigation part of the last correction fed back (the navigator
     /// applies it to its stored past states too).
-    pub last_dx: Option<DVector<f64>>,
+    pub last_dx: Option<[f64; NAV_DIM]>,
+}
+
+/// Buffers of the block-structured propagation and the sequential update,
+/// allocated once (m = n − 9 sensor-error states).
+#[derive(Clone, Debug)]
+struct Work {
+    /// F's navigation-row, sensor-column block B (9 × m).
+    b: DMatrix<f64>,
+    /// Φ₁₂ and T₂ = Φ₁₁M₁₂ + Φ₁₂M₂₂, by columns (9 × m).
+    phi12: Vec<[f64; K]>,
+    t2: Vec<[f64; K]>,
+    /// Φ₂₂ (diagonal, m).
+    phi22: Vec<f64>,
+    /// F's sensor diagonal and Q's (constants of the model), m each.
+    f_diag: Vec<f64>,
+    q_diag: Vec<f64>,
+    /// P Hᵀ (n × m_z, column-major), the correction δx̂ (n), and the
+    /// sequential update's gain and P hᵀ (n each).
+    u: Vec<f64>,
+    dx: Vec<f64>,
+    k: Vec<f64>,
+    ui: Vec<f64>,
+    /// The barometric height's H (constant).
+    h_baro: DMatrix<f64>,
+    /// The CPU has AVX (the covariance step uses it).
+    avx: bool,
+    /// Markov decay factors e^(−Δt/τ) for the interval `decay_dt`.
+    decay_dt: f64,
+    gyro_decay: Vec<V3>,
+    accel_decay: Vec<V3>,
 }
 
 impl Ekf {
@@ -189,7 +281,29 @@ impl Ekf {
         for (m, g) in gate.iter_mut().enumerate().skip(1) {
             *g = chi2_quantile(cfg.gate_probability, m as f64);
         }
+        let m = n - NAV_DIM;
+        let work = Work {
+            b: DMatrix::zeros(NAV_DIM, m),
+            phi12: vec![[0.0; K]; m],
+            t2: vec![[0.0; K]; m],
+            phi22: vec![0.0; m],
+            f_diag: model.sensor_diagonal(),
+            q_diag: model.q_sensor_diagonal(),
+            u: Vec::with_capacity(6 * n),
+            dx: vec![0.0; n],
+            k: vec![0.0; n],
+            ui: vec![0.0; n],
+            h_baro: model.h_baro_height(),
+            #[cfg(target_arch = "x86_64")]
+            avx: std::is_x86_feature_detected!("avx"),
+            #[cfg(not(target_arch = "x86_64"))]
+            avx: false,
+            decay_dt: f64::NAN,
+            gyro_decay: vec![V3::zeros(); model.gyro.markov.len()],
+            accel_decay: vec![V3::zeros(); model.accel.markov.len()],
+        };
         Self {
+            work,
             gyro_markov: vec![V3::zeros(); model.gyro.markov.len()],
             accel_markov: vec![V3::zeros(); model.accel.markov.len()],
             model,
@@ -205,13 +319,21 @@ impl Ekf {
             f_sum: V3::zeros(),
             dt_sum: 0.0,
             gate,
+            mag: cfg.magnetometer.then(|| {
+                Box::new(MagAiding {
+                    wmm: Wmm::wmm2025(),
+                    next_t_s: f64::NEG_INFINITY,
+                })
+            }),
             last_dx: None,
             stats: UpdateStats {
                 nis_gnss: f64::NAN,
                 nis_baro: f64::NAN,
+                nis_mag: f64::NAN,
                 gnss_ok: false,
                 gnss_rejected: 0,
                 baro_rejected: 0,
+                mag_rejected: 0,
             },
         }
     }
@@ -258,7 +380,8 @@ impl Ekf {
         }
     }
 
-    fn propagate(&mut self, earth: &Earth, nav: &NavState, f_b: &V3, w_b: &V3, dt: f64) {
+    /// The reference propagation: F, Q, Φ and Q_d as dense n × n matrices.
+    fn propagate_dense(&mut self, earth: &Earth, nav: &NavState, f_b: &V3, w_b: &V3, dt: f64) {
         let f = self.model.system_matrix(earth, nav, f_b, w_b);
         let q = self.model.q_continuous(nav);
         let fdt = f * dt;
@@ -267,37 +390,193 @@ impl Ekf {
         let qd = 0.5 * dt * (&phi * &q * phi.transpose() + q);
         let p = &phi * &self.p * phi.transpose() + qd;
         self.p = 0.5 * (&p + p.transpose());
+    }
+
+    fn propagate(&mut self, earth: &Earth, nav: &NavState, f_b: &V3, w_b: &V3, dt: f64) {
+        if self.cfg.dense_reference {
+            self.propagate_dense(earth, nav, f_b, w_b, dt);
+        } else {
+            self.propagate_blocks(earth, nav, f_b, w_b, dt);
+        }
         // The Markov estimates decay with their own τ (their residual's model).
-        for (k, m) in self.model.gyro.markov.iter().enumerate() {
-            for a in 0..3 {
-                self.gyro_markov[k][a] *= (-dt / m.tau_s[a]).exp();
+        let w = &mut self.work;
+        if dt != w.decay_dt {
+            w.decay_dt = dt;
+            for (k, m) in self.model.gyro.markov.iter().enumerate() {
+                w.gyro_decay[k] = V3::from_fn(|a, _| (-dt / m.tau_s[a]).exp());
+            }
+            for (k, m) in self.model.accel.markov.iter().enumerate() {
+                w.accel_decay[k] = V3::from_fn(|a, _| (-dt / m.tau_s[a]).exp());
             }
         }
-        for (k, m) in self.model.accel.markov.iter().enumerate() {
-            for a in 0..3 {
-                self.accel_markov[k][a] *= (-dt / m.tau_s[a]).exp();
-            }
+        for (x, d) in self.gyro_markov.iter_mut().zip(&w.gyro_decay) {
+            x.component_mul_assign(d);
+        }
+        for (x, d) in self.accel_markov.iter_mut().zip(&w.accel_decay) {
+            x.component_mul_assign(d);
         }
     }
 
-    /// One measurement update z = H δx + v, v ~ N(0, R). Returns the NIS and
-    /// the correction δx̂ when the gate accepts it.
-    fn update(
-        &mut self,
-        z: &DVector<f64>,
-        h: &DMatrix<f64>,
-        r: &DMatrix<f64>,
-    ) -> (f64, Option<DVector<f64>>) {
+    /// The same P ← Φ P Φᵀ + Q_d as [`Self::propagate_dense`], by blocks.
+    /// F = [[A, B], [0, D]] (A the 9 × 9 navigation block, B the navigation
+    /// rows' sensor columns, D diagonal: errmodel's structure), so
+    /// Φ = I + FΔt + (FΔt)²/2 = [[Φ₁₁, Φ₁₂], [0, Φ₂₂]] with
+    /// Φ₁₁ = I + AΔt + (AΔt)²/2, Φ₁₂ = BΔt + (AB + BD)Δt²/2, Φ₂₂ diagonal;
+    /// and Q = [[Q₁₁, 0], [0, Q₂₂]] with Q₂₂ diagonal. The trapezoid
+    /// Q_d = (ΦQΦᵀ + Q)Δt/2 folds into one product:
+    /// Φ P Φᵀ + Q_d = Φ M Φᵀ + QΔt/2 with M = P + QΔt/2, and
+    /// Φ M Φᵀ = [[T₁Φ₁₁ᵀ + T₂Φ₁₂ᵀ, T₂Φ₂₂], [·, Φ₂₂M₂₂Φ₂₂]],
+    /// T₁ = Φ₁₁M₁₁ + Φ₁₂M₂₁, T₂ = Φ₁₁M₁₂ + Φ₁₂M₂₂.
+    /// O(9²m + 9m²) instead of 2n³ (m = n − 9), no allocation.
+    fn propagate_blocks(&mut self, earth: &Earth, nav: &NavState, f_b: &V3, w_b: &V3, dt: f64) {
+        let a = cols(&self.model.nav_block(earth, nav, f_b));
+        self.model
+            .sensor_coupling(&nav.c_nb, f_b, w_b, &mut self.work.b);
+        let (q_vel, q_att) = self.model.q_nav_blocks(nav);
+        sandwich(&a, &q_vel, &q_att, dt, &mut self.p, &mut self.work);
+    }
+
+    /// One measurement update z = H δx + v, v ~ N(0, diag(r)): the NIS
+    /// zᵀS⁻¹z of the whole measurement against the gate, then (when
+    /// accepted) δx̂ into `work.dx` and P updated. Returns (NIS, accepted).
+    fn update(&mut self, z: &[f64], h: &DMatrix<f64>, r: &[f64]) -> (f64, bool) {
+        if self.cfg.dense_reference {
+            return self.update_dense(z, h, r);
+        }
+        #[cfg(target_arch = "x86_64")]
+        if self.work.avx {
+            // SAFETY: the CPU supports AVX (checked when the filter was built).
+            return unsafe { self.update_seq_avx(z, h, r) };
+        }
+        self.update_seq(z, h, r)
+    }
+
+    /// [`Self::update_seq`] with AVX (the same bits: see [`sandwich`]).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn update_seq_avx(&mut self, z: &[f64], h: &DMatrix<f64>, r: &[f64]) -> (f64, bool) {
+        self.update_seq(z, h, r)
+    }
+
+    #[inline(always)]
+    fn update_seq(&mut self, z: &[f64], h: &DMatrix<f64>, r: &[f64]) -> (f64, bool) {
+        let n = self.p.nrows();
+        let mz = z.len();
+        // U = P Hᵀ over H's non-zero entries (GNSS and baro rows are sparse).
+        let w = &mut self.work;
+        w.u.clear();
+        w.u.resize(n * mz, 0.0);
+        let ps = self.p.as_slice();
+        for i in 0..mz {
+            let ui = &mut w.u[i * n..(i + 1) * n];
+            for l in 0..n {
+                let hil = h[(i, l)];
+                if hil != 0.0 {
+                    for (u, &pv) in ui.iter_mut().zip(&ps[l * n..(l + 1) * n]) {
+                        *u += pv * hil;
+                    }
+                }
+            }
+        }
+        let hu = |w: &Work, i: usize, j: usize| -> f64 {
+            (0..n)
+                .filter(|&l| h[(i, l)] != 0.0)
+                .map(|l| h[(i, l)] * w.u[l + j * n])
+                .sum()
+        };
+        let nis = if mz == 1 {
+            let s = hu(w, 0, 0) + r[0];
+            if s.is_nan() || s <= 0.0 {
+                return (f64::NAN, false);
+            }
+            z[0] * z[0] / s
+        } else {
+            let s = DMatrix::from_fn(mz, mz, |i, j| {
+                let v = 0.5 * (hu(w, i, j) + hu(w, j, i));
+                if i == j {
+                    v + r[i]
+                } else {
+                    v
+                }
+            });
+            let Some(chol) = s.cholesky() else {
+                return (f64::NAN, false);
+            };
+            let zv = DVector::from_column_slice(z);
+            zv.dot(&chol.solve(&zv))
+        };
+        if nis.is_nan() || nis > self.gate[mz.min(6)] {
+            return (nis, false);
+        }
+        // Sequential scalar updates: with R diagonal, exactly the batch
+        // update (Bierman 1977, §II.2; Groves §3.2.7); no inverse; the
+        // scalar Joseph form P − k uᵀ − u kᵀ + s k kᵀ (u = P hᵀ, s = hu + r,
+        // k = u/s).
+        let Work {
+            u: wu,
+            k,
+            ui: u,
+            dx,
+            ..
+        } = &mut self.work;
+        dx.iter_mut().for_each(|x| *x = 0.0);
+        for i in 0..mz {
+            if i == 0 {
+                u.copy_from_slice(&wu[..n]);
+            } else {
+                let ps = self.p.as_slice();
+                u.iter_mut().for_each(|x| *x = 0.0);
+                for l in 0..n {
+                    let hil = h[(i, l)];
+                    if hil != 0.0 {
+                        for (uu, &pv) in u.iter_mut().zip(&ps[l * n..(l + 1) * n]) {
+                            *uu += pv * hil;
+                        }
+                    }
+                }
+            }
+            let mut s = r[i];
+            let mut hdx = 0.0;
+            for l in 0..n {
+                let hil = h[(i, l)];
+                if hil != 0.0 {
+                    s += hil * u[l];
+                    hdx += hil * dx[l];
+                }
+            }
+            let innov = z[i] - hdx;
+            for l in 0..n {
+                k[l] = u[l] / s;
+                dx[l] += k[l] * innov;
+            }
+            // Each term symmetric in (r, c) under IEEE arithmetic
+            // (k_r u_c + u_r k_c and (k_r k_c) s swap to the same
+            // operations), so P stays exactly symmetric column by column.
+            let p = self.p.as_mut_slice();
+            for (c, col) in p.chunks_exact_mut(n).enumerate() {
+                let (kc, uc) = (k[c], u[c]);
+                for ((v, &kr), &ur) in col.iter_mut().zip(k.iter()).zip(u.iter()) {
+                    *v = *v - (kr * uc + ur * kc) + kr * kc * s;
+                }
+            }
+        }
+        (nis, true)
+    }
+
+    /// The reference update: the batch Joseph form with dense matrices.
+    fn update_dense(&mut self, z: &[f64], h: &DMatrix<f64>, r: &[f64]) -> (f64, bool) {
+        let z = DVector::from_column_slice(z);
+        let r = DMatrix::from_diagonal(&DVector::from_column_slice(r));
         let ph = &self.p * h.transpose();
         let s = h * &ph + r;
         let Some(chol) = s.clone().cholesky() else {
-            return (f64::NAN, None);
+            return (f64::NAN, false);
         };
-        let s_inv_z = chol.solve(z);
+        let s_inv_z = chol.solve(&z);
         let nis = z.dot(&s_inv_z);
         let m = z.len().min(6);
         if nis.is_nan() || nis > self.gate[m] {
-            return (nis, None);
+            return (nis, false);
         }
         // K = P Hᵀ S⁻¹ (S symmetric: Kᵀ = S⁻¹ H P).
         let k = chol.solve(&ph.transpose()).transpose();
@@ -308,15 +587,20 @@ impl Ekf {
         let ks = &k * &s;
         let p = &self.p - &k * ph.transpose() - &ph * k.transpose() + ks * k.transpose();
         self.p = 0.5 * (&p + p.transpose());
-        (nis, Some(dx))
+        self.work.dx.copy_from_slice(dx.as_slice());
+        (nis, true)
     }
 
     /// Feed a correction back: the navigation errors into the SINS state
     /// (truth = estimate − error), the sensor-error residuals into the
     /// estimates the IMU output is corrected with.
-    fn feedback(&mut self, earth: &Earth, nav: &mut NavState, dx: &DVector<f64>) {
+    /// The correction is the last accepted update's (`work.dx`).
+    fn feedback(&mut self, earth: &Earth, nav: &mut NavState) {
+        let dx = &self.work.dx;
         correct_nav(earth, nav, dx);
-        self.last_dx = Some(dx.rows(0, 9).into_owned());
+        let mut nav_dx = [0.0; NAV_DIM];
+        nav_dx.copy_from_slice(&dx[..NAV_DIM]);
+        self.last_dx = Some(nav_dx);
         let v3 = |i: usize| V3::new(dx[i], dx[i + 1], dx[i + 2]);
         self.gyro_bias += v3(BG);
         self.accel_bias += v3(BA);
@@ -356,7 +640,7 @@ impl Ekf {
         let d = earth.enu_offset_m(nav.lat, nav.lon, nav.alt_m, m.lat, m.lon, m.alt_m);
         let w_in = earth.omega_ie_n(nav.lat) + earth.transport_rate(nav.lat, nav.alt_m, &nav.v_n);
         let v_ant = nav.v_n + nav.c_nb * omega_ib_b.cross(lever_b) - w_in.cross(&cl);
-        let mut z = DVector::zeros(6);
+        let mut z = [0.0; 6];
         for a in 0..3 {
             z[a] = d[a] + cl[a] - nav.v_n[a] * lag;
             z[3 + a] = v_ant[a] - m.v_n[a];
@@ -366,17 +650,18 @@ impl Ekf {
         let mut h = DMatrix::zeros(6, self.model.dim());
         h.rows_mut(0, 3).copy_from(&hp);
         h.rows_mut(3, 3).copy_from(&hv);
-        let mut r = DMatrix::zeros(6, 6);
+        let mut r = [0.0; 6];
         for a in 0..3 {
-            r[(a, a)] = m.pos_sd_m[a].max(self.cfg.min_pos_sd_m).powi(2);
-            r[(3 + a, 3 + a)] = m.vel_sd_m_s[a].max(self.cfg.min_vel_sd_m_s).powi(2);
+            r[a] = m.pos_sd_m[a].max(self.cfg.min_pos_sd_m).powi(2);
+            r[3 + a] = m.vel_sd_m_s[a].max(self.cfg.min_vel_sd_m_s).powi(2);
         }
-        let (nis, dx) = self.update(&z, &h, &r);
+        let (nis, ok) = self.update(&z, &h, &r);
         self.stats.nis_gnss = nis;
-        self.stats.gnss_ok = dx.is_some();
-        match dx {
-            Some(dx) => self.feedback(earth, nav_now, &dx),
-            None => self.stats.gnss_rejected += 1,
+        self.stats.gnss_ok = ok;
+        if ok {
+            self.feedback(earth, nav_now);
+        } else {
+            self.stats.gnss_rejected += 1;
         }
     }
 
@@ -395,14 +680,18 @@ impl Ekf {
         t_valid_s: f64,
     ) {
         let lag = t_valid_at - t_valid_s;
-        let z = DVector::from_element(1, nav_valid.alt_m - nav_valid.v_n.z * lag - alt_m);
-        let h = self.model.h_baro_height();
-        let r = DMatrix::from_element(1, 1, sd_m.max(self.cfg.min_baro_sd_m).powi(2));
-        let (nis, dx) = self.update(&z, &h, &r);
+        let z = [nav_valid.alt_m - nav_valid.v_n.z * lag - alt_m];
+        // H is constant: built once (taken out of the work buffers for the
+        // update, which borrows the filter).
+        let h = std::mem::replace(&mut self.work.h_baro, DMatrix::zeros(0, 0));
+        let r = [sd_m.max(self.cfg.min_baro_sd_m).powi(2)];
+        let (nis, ok) = self.update(&z, &h, &r);
+        self.work.h_baro = h;
         self.stats.nis_baro = nis;
-        match dx {
-            Some(dx) => self.feedback(earth, nav, &dx),
-            None => self.stats.baro_rejected += 1,
+        if ok {
+            self.feedback(earth, nav);
+        } else {
+            self.stats.baro_rejected += 1;
         }
     }
 
@@ -426,6 +715,84 @@ impl Ekf {
             m.pressure_alt_sd_m,
             m.t_valid_s,
         );
+    }
+
+    /// Use the AVX code paths when the CPU has them (`on`) or never: for
+    /// the test that both give the same bits.
+    #[doc(hidden)]
+    pub fn set_avx(&mut self, on: bool) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            self.work.avx = on && std::is_x86_feature_detected!("avx");
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let _ = on;
+        }
+    }
+
+    /// The filter aids its heading with the magnetometer.
+    pub fn uses_magnetometer(&self) -> bool {
+        self.mag.is_some()
+    }
+
+    /// A magnetometer reading `m` (sensor ≈ body axes, nT), against the SINS
+    /// state `nav_valid` stored at `t_valid_at` (as for GNSS; the heading
+    /// change over a residual gap is not bridged), fed back into `nav`.
+    /// Skipped before the next update time of the `mag_update_hz` grid and
+    /// where the horizontal field is under 1 µT (near the magnetic poles the
+    /// azimuth carries no heading).
+    pub fn update_mag(
+        &mut self,
+        earth: &Earth,
+        nav: &mut NavState,
+        nav_valid: &NavState,
+        m: &MagMeasurement,
+    ) {
+        let Some(mag) = self.mag.as_deref_mut() else {
+            return;
+        };
+        if m.t_valid_s < mag.next_t_s - 1e-9 {
+            return;
+        }
+        // The next update on the grid from the first one (no drift with the
+        // sensor's own sampling).
+        let period = 1.0 / self.cfg.mag_update_hz;
+        let mut next = if mag.next_t_s.is_finite() {
+            mag.next_t_s
+        } else {
+            m.t_valid_s
+        };
+        while next <= m.t_valid_s + 1e-9 {
+            next += period;
+        }
+        mag.next_t_s = next;
+        let s = nav_valid;
+        let b_n = mag.wmm.field_enu_nt(s.lat, s.lon, s.alt_m, m.decimal_year);
+        let h2 = b_n.x * b_n.x + b_n.y * b_n.y;
+        if h2 < 1e6 {
+            return;
+        }
+        let m_n = s.c_nb * m.b_s_nt;
+        let dz = m_n.x.atan2(m_n.y) - b_n.x.atan2(b_n.y);
+        // Wrapped to (−π, π].
+        let dz =
+            (dz + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+        let (h, g) = self.model.h_mag_heading(&b_n);
+        let sd = V3::from(m.noise_sd_nt);
+        let cg = s.c_nb.transpose() * g;
+        let var_noise = cg.component_mul(&sd).norm_squared();
+        let var = var_noise + self.cfg.mag_iron_sd_deg.to_radians().powi(2);
+        // A noiseless, error-free sensor still gets a floor (S invertible):
+        // 0.01° (a hundredth of the HMC5883L class's noise).
+        let var = var.max(0.01f64.to_radians().powi(2));
+        let (nis, ok) = self.update(&[dz], &h, &[var]);
+        self.stats.nis_mag = nis;
+        if ok {
+            self.feedback(earth, nav);
+        } else {
+            self.stats.mag_rejected += 1;
+        }
     }
 
     /// 1σ of the navigation errors: position (m, ENU), velocity (m/s, ENU),
@@ -462,14 +829,192 @@ impl Ekf {
 /// Remove the navigation part of an error estimate `dx` (δr, δv, φ first)
 /// from a SINS state: truth = estimate − error; c_est = (I − [φ×]) c_true →
 /// c_true = exp([φ×]) c_est.
-pub fn correct_nav(earth: &Earth, nav: &mut NavState, dx: &DVector<f64>) {
+pub fn correct_nav(earth: &Earth, nav: &mut NavState, dx: &[f64]) {
+    let phi = V3::new(dx[ATT], dx[ATT + 1], dx[ATT + 2]);
+    correct_nav_with(earth, nav, dx, &dcm_from_rotvec(&phi));
+}
+
+/// [`correct_nav`] with the attitude correction exp([φ×]) given (the same
+/// for every stored state of one correction: computed once).
+pub fn correct_nav_with(earth: &Earth, nav: &mut NavState, dx: &[f64], rot: &M3) {
     let (rho1, rho2) = earth.radii(nav.lat);
     nav.lat -= dx[POS + 1] / (rho1 + nav.alt_m);
     nav.lon -= dx[POS] / ((rho2 + nav.alt_m) * nav.lat.cos());
     nav.alt_m -= dx[POS + 2];
     nav.v_n -= V3::new(dx[VEL], dx[VEL + 1], dx[VEL + 2]);
-    let phi = V3::new(dx[ATT], dx[ATT + 1], dx[ATT + 2]);
-    nav.c_nb = orthonormalise(&(dcm_from_rotvec(&phi) * nav.c_nb));
+    nav.c_nb = orthonormalise(&(rot * nav.c_nb));
+}
+
+/// P ← Φ (P + QΔt/2) Φᵀ + QΔt/2 by blocks (see `Ekf::propagate_blocks`),
+/// with the AVX instruction set where the CPU has it: the same operations
+/// element by element (no FMA, no reassociation), so the same bits either
+/// way; only the vector width differs.
+fn sandwich(a: &Cols9, q_vel: &M3, q_att: &M3, dt: f64, p: &mut DMatrix<f64>, w: &mut Work) {
+    #[cfg(target_arch = "x86_64")]
+    if w.avx {
+        // SAFETY: the CPU supports AVX (checked at run time when the filter
+        // was built).
+        unsafe { sandwich_avx(a, q_vel, q_att, dt, p, w) };
+        return;
+    }
+    sandwich_body(a, q_vel, q_att, dt, p, w);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn sandwich_avx(
+    a: &Cols9,
+    q_vel: &M3,
+    q_att: &M3,
+    dt: f64,
+    p: &mut DMatrix<f64>,
+    w: &mut Work,
+) {
+    sandwich_body(a, q_vel, q_att, dt, p, w);
+}
+
+#[inline(always)]
+fn sandwich_body(a: &Cols9, q_vel: &M3, q_att: &M3, dt: f64, p: &mut DMatrix<f64>, w: &mut Work) {
+    let n = p.nrows();
+    let m = n - K;
+    let hdt = 0.5 * dt;
+    // Φ₁₁ = I + AΔt + (AΔt)²/2.
+    let adt = a.map(|c| c.map(|x| x * dt));
+    let a2 = mul9(&adt, &adt);
+    let mut phi11 = [[0.0; K]; K];
+    for j in 0..K {
+        for i in 0..K {
+            phi11[j][i] = adt[j][i] + 0.5 * a2[j][i];
+        }
+        phi11[j][j] += 1.0;
+    }
+    // Φ₁₂ = BΔt + (AB + BD)Δt²/2, Φ₂₂ = 1 + dΔt + (dΔt)²/2.
+    let dt2 = 0.5 * dt * dt;
+    for (j, bj) in w.b.as_slice().chunks_exact(K).enumerate() {
+        let bj: &[f64; K] = bj.try_into().expect("9-row columns");
+        let dj = w.f_diag[j];
+        let mut ab = [0.0; K];
+        for (k, &bkj) in bj.iter().enumerate() {
+            if bkj != 0.0 {
+                for i in 0..K {
+                    ab[i] += a[k][i] * bkj;
+                }
+            }
+        }
+        let col = &mut w.phi12[j];
+        for i in 0..K {
+            col[i] = bj[i] * dt + dt2 * (ab[i] + bj[i] * dj);
+        }
+        let x = dj * dt;
+        w.phi22[j] = 1.0 + x + 0.5 * x * x;
+    }
+
+    // M = P + QΔt/2 (in place).
+    for r in 0..3 {
+        for c in 0..3 {
+            p[(VEL + r, VEL + c)] += hdt * q_vel[(r, c)];
+            p[(ATT + r, ATT + c)] += hdt * q_att[(r, c)];
+        }
+    }
+    for j in 0..m {
+        p[(K + j, K + j)] += hdt * w.q_diag[j];
+    }
+
+    // T₁ = Φ₁₁M₁₁ + Φ₁₂M₂₁ (9 × 9), T₂ = Φ₁₁M₁₂ + Φ₁₂M₂₂ (9 × m): one
+    // column of M at a time, [Φ₁₁ Φ₁₂] times it.
+    let ps = p.as_slice();
+    let mut t1 = [[0.0; K]; K];
+    for (c, mcol) in ps.chunks_exact(n).enumerate() {
+        let mut acc = [0.0; K];
+        for (k, &x) in mcol[..K].iter().enumerate() {
+            for i in 0..K {
+                acc[i] += phi11[k][i] * x;
+            }
+        }
+        for (col, &x) in w.phi12.iter().zip(&mcol[K..]) {
+            for i in 0..K {
+                acc[i] += col[i] * x;
+            }
+        }
+        if c < K {
+            t1[c] = acc;
+        } else {
+            w.t2[c - K] = acc;
+        }
+    }
+    // P₁₁ = T₁Φ₁₁ᵀ + T₂Φ₁₂ᵀ (symmetrised), P₁₂ = T₂Φ₂₂,
+    // P₂₂ = (Φ₂₂ ⊗ Φ₂₂) ∘ M₂₂ (exactly symmetric, M₂₂ being so), each
+    // then + QΔt/2.
+    let mut p11 = [[0.0; K]; K];
+    for (r, out) in p11.iter_mut().enumerate() {
+        for k in 0..K {
+            let x = phi11[k][r];
+            for i in 0..K {
+                out[i] += t1[k][i] * x;
+            }
+        }
+        for (t2j, phj) in w.t2.iter().zip(&w.phi12) {
+            let x = phj[r];
+            for i in 0..K {
+                out[i] += t2j[i] * x;
+            }
+        }
+    }
+    let ps = p.as_mut_slice();
+    for c in 0..m {
+        let g = w.phi22[c];
+        let col = &mut ps[(K + c) * n..(K + c + 1) * n];
+        for (v, &t) in col[..K].iter_mut().zip(&w.t2[c]) {
+            *v = t * g;
+        }
+        for (v, &gr) in col[K..].iter_mut().zip(&w.phi22) {
+            *v *= gr * g;
+        }
+    }
+    // P₂₁ = P₁₂ᵀ (the same products) and P₁₁, column by column.
+    for (c, col) in ps.chunks_exact_mut(n).take(K).enumerate() {
+        let (top, bottom) = col.split_at_mut(K);
+        for (r, v) in top.iter_mut().enumerate() {
+            *v = 0.5 * (p11[c][r] + p11[r][c]);
+        }
+        for ((v, t2j), &g) in bottom.iter_mut().zip(&w.t2).zip(&w.phi22) {
+            *v = t2j[c] * g;
+        }
+    }
+    for r in 0..3 {
+        for c in 0..3 {
+            p[(VEL + r, VEL + c)] += hdt * q_vel[(r, c)];
+            p[(ATT + r, ATT + c)] += hdt * q_att[(r, c)];
+        }
+    }
+    for j in 0..m {
+        p[(K + j, K + j)] += hdt * w.q_diag[j];
+    }
+}
+
+/// The navigation block's size.
+const K: usize = NAV_DIM;
+
+/// A 9 × 9 matrix by columns.
+type Cols9 = [[f64; K]; K];
+
+#[inline(always)]
+fn cols(a: &NavMatrix) -> Cols9 {
+    std::array::from_fn(|j| std::array::from_fn(|i| a[(i, j)]))
+}
+
+/// a · b by columns (the inner loop runs down a column: vectorised).
+#[inline(always)]
+fn mul9(a: &Cols9, b: &Cols9) -> Cols9 {
+    let mut c = [[0.0; K]; K];
+    for (cj, bj) in c.iter_mut().zip(b) {
+        for (ak, &x) in a.iter().zip(bj) {
+            for i in 0..K {
+                cj[i] += ak[i] * x;
+            }
+        }
+    }
+    c
 }
 
 /// χ²(m) quantile at probability p: Wilson–Hilferty,
