@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import matplotlib.pyplot as plt
+
 import insloop
 from insloop import plots
 
@@ -12,9 +14,14 @@ def test_filtered_runs_get_envelope_outage_and_innovation_figures():
     )
     res = insloop.run(sc)
     assert plots._outages(res) and abs(plots._outages(res)[0][0] * 60.0 - 10.0) < 0.5
-    captions = [c for c, _ in plots.all_figures({"aided": res})]
+    figs = plots.all_figures({"aided": res})
+    captions = [c for c, _ in figs]
     assert "East position error and the filter's ±3σ" in captions
     assert "Normalised innovations" in captions
     # A free-SINS run gets none of them.
     free = insloop.run(insloop.load_scenario("thesis-tc", {"duration_s": 3.0}))
-    assert not any("±3σ" in c for c, _ in plots.all_figures({"free": free}))
+    free_figs = plots.all_figures({"free": free})
+    assert not any("±3σ" in c for c, _ in free_figs)
+    # The report closes what it embeds; here the test does.
+    for _, f in figs + free_figs:
+        plt.close(f)

@@ -183,8 +183,10 @@ impl Sim {
             self.navigator.aid(&meas);
             self.accumulate(&dth_true, &dv_true, &th.perturbation, th.temp_meas_c);
             if let Some(reason) = runaway(self.navigator.state()) {
+                // The flight's clock, as the rows are stamped (k·dt and the
+                // accumulated clock part by rounding over a long flight).
                 out.status = Some(RunStatus::Diverged(Divergence {
-                    t_s: k as f64 * self.dt,
+                    t_s: self.flight.t_s(),
                     reason,
                 }));
                 push_first(&mut first, &mut out);
@@ -205,7 +207,7 @@ impl Sim {
             }
             if k % crate::interrupt::CHECK_EVERY == 0 && crate::interrupt::requested() {
                 out.status = Some(RunStatus::Interrupted {
-                    t_s: k as f64 * self.dt,
+                    t_s: self.flight.t_s(),
                 });
                 return out;
             }
