@@ -27,6 +27,16 @@ climb_rate_m_s = 0.0
 """
 
 
+@pytest.fixture(autouse=True)
+def _close_figures():
+    """Figures a test made and did not embed are closed after it (pyplot
+    keeps every open figure alive)."""
+    yield
+    import matplotlib.pyplot as plt
+
+    plt.close("all")
+
+
 @pytest.fixture(scope="session")
 def turn_data():
     """30 s of a climbing turn at 100 Hz: truth and ideal IMU."""

@@ -9,6 +9,8 @@ Agg backend is used so nothing opens a window.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -202,37 +204,35 @@ def innovations_figure(results: dict[str, Result]):
     return fig
 
 
-def all_figures(results: dict[str, Result]) -> list[tuple[str, object]]:
-    """(caption, figure) for every figure the data supports."""
-    figs: list[tuple[str, object]] = []
+def all_figures(results: dict[str, Result]) -> Iterator[tuple[str, object]]:
+    """(caption, figure) for every figure the data supports, one at a time: the
+    report embeds and closes each before the next is drawn (an aided run has
+    more than twenty, and pyplot keeps every open figure alive)."""
     for title, tv, iv, ev, unit in THESIS_QUANTITIES:
         if any(iv in r.dataset for r in results.values()):
-            figs.append((title, quantity_figure(results, title, tv, iv, ev, unit)))
+            yield (title, quantity_figure(results, title, tv, iv, ev, unit))
     if all("true_lat_deg" in r.dataset for r in results.values()):
-        figs.append(("Ground track", ground_track(results)))
+        yield ("Ground track", ground_track(results))
     wind = histories(
         results,
         [("wind_east_m_s", "east"), ("wind_north_m_s", "north"), ("wind_up_m_s", "up")],
         "Wind [m/s]",
     )
     if wind is not None:
-        figs.append(("Wind", wind))
+        yield ("Wind", wind)
     temp = histories(
         results,
         [("imu_temp_c", "IMU"), ("imu_temp_meas_c", "sensor reading")],
         "IMU temperature [°C]",
     )
     if temp is not None:
-        figs.append(("IMU temperature", temp))
+        yield ("IMU temperature", temp)
     if any("sd_east_m" in r.dataset for r in results.values()):
         for title, ev, sv, unit in FILTER_ERRORS:
             if any(ev in r.dataset and sv in r.dataset for r in results.values()):
-                figs.append(
-                    (
-                        f"{title} and the filter's ±3σ",
-                        filter_error_figure(results, title, ev, sv, unit),
-                    )
+                yield (
+                    f"{title} and the filter's ±3σ",
+                    filter_error_figure(results, title, ev, sv, unit),
                 )
         if any("nis_gnss" in r.dataset for r in results.values()):
-            figs.append(("Normalised innovations", innovations_figure(results)))
-    return figs
+            yield ("Normalised innovations", innovations_figure(results))
