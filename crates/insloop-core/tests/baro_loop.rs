@@ -4,32 +4,17 @@
 
 use insloop_core::sim::{run, RunStatus, Scenario};
 
+mod common;
+use common::mission::mission_head;
+
 fn scenario(vertical: &str) -> String {
+    let head = mission_head(
+        "baro-loop",
+        600.0,
+        &[(3000.0, 0.0, 400.0), (3000.0, 3000.0, 300.0)],
+    );
     format!(
-        r#"
-schema_version = 1
-name = "baro-loop"
-duration_s = 600.0
-[rates]
-imu_hz = 100.0
-output_hz = 10.0
-[flight.initial]
-lat_deg = 55.75
-lon_deg = 37.62
-alt_m = 300.0
-heading_deg = 0.0
-airspeed_m_s = 25.0
-[[flight.mission.waypoints]]
-north_m = 3000.0
-east_m = 0.0
-alt_m = 400.0
-airspeed_m_s = 25.0
-[[flight.mission.waypoints]]
-north_m = 3000.0
-east_m = 3000.0
-alt_m = 300.0
-airspeed_m_s = 25.0
-[imu]
+        r#"{head}[imu]
 preset = "ideal"
 accel.bias_mg = [0.0, 0.0, 2.0]
 [ins]

@@ -6,33 +6,18 @@
 use insloop_core::budget::error_budget;
 use insloop_core::sim::Scenario;
 
+mod common;
+use common::mission::mission_head;
+
 /// A 300-s leg and turn at 300 m, 25 m/s, calm air, truth-fed guidance.
 fn scenario(imu: &str) -> Scenario {
+    let head = mission_head(
+        "budget-test",
+        300.0,
+        &[(3000.0, 0.0, 320.0), (3000.0, 3000.0, 320.0)],
+    );
     let text = format!(
-        r#"
-schema_version = 1
-name = "budget-test"
-duration_s = 300.0
-[rates]
-imu_hz = 100.0
-output_hz = 10.0
-[flight.initial]
-lat_deg = 55.75
-lon_deg = 37.62
-alt_m = 300.0
-heading_deg = 0.0
-airspeed_m_s = 25.0
-[[flight.mission.waypoints]]
-north_m = 3000.0
-east_m = 0.0
-alt_m = 320.0
-airspeed_m_s = 25.0
-[[flight.mission.waypoints]]
-north_m = 3000.0
-east_m = 3000.0
-alt_m = 320.0
-airspeed_m_s = 25.0
-[imu]
+        r#"{head}[imu]
 preset = "ideal"
 {imu}
 [navigation]

@@ -3,43 +3,14 @@
 
 use insloop_core::sim::{run, RunStatus, Scenario};
 
+mod common;
+use common::mission::{mission_head, BOX_1500};
+
 /// A box mission at 300 m, 25 m/s, calm air, with the EKF and a GNSS.
 fn scenario(duration_s: f64, imu: &str, gnss: &str, extra: &str) -> String {
+    let head = mission_head("ekf-test", duration_s, &BOX_1500);
     format!(
-        r#"
-schema_version = 1
-name = "ekf-test"
-duration_s = {duration_s}
-[rates]
-imu_hz = 100.0
-output_hz = 10.0
-[flight.initial]
-lat_deg = 55.75
-lon_deg = 37.62
-alt_m = 300.0
-heading_deg = 0.0
-airspeed_m_s = 25.0
-[[flight.mission.waypoints]]
-north_m = 1500.0
-east_m = 0.0
-alt_m = 320.0
-airspeed_m_s = 25.0
-[[flight.mission.waypoints]]
-north_m = 1500.0
-east_m = 1500.0
-alt_m = 300.0
-airspeed_m_s = 25.0
-[[flight.mission.waypoints]]
-north_m = 0.0
-east_m = 1500.0
-alt_m = 320.0
-airspeed_m_s = 25.0
-[[flight.mission.waypoints]]
-north_m = 0.0
-east_m = 0.0
-alt_m = 300.0
-airspeed_m_s = 25.0
-[imu]
+        r#"{head}[imu]
 {imu}
 [sensors.gnss]
 {gnss}

@@ -6,6 +6,9 @@ use insloop_core::navigator::filter::chi2_quantile;
 use insloop_core::sim::{run, RunOutput, RunStatus, Scenario};
 use rayon::prelude::*;
 
+mod common;
+use common::mission::{mission_head, BOX_1500};
+
 /// A box mission at 300 m, 25 m/s, calm air (the ekf_loop.rs flight), the
 /// EKF with a white GNSS lost over `outage`, the HMC5883L-class
 /// magnetometer (200 nT white noise, no iron: what the filter assumes)
@@ -17,41 +20,9 @@ fn scenario(duration_s: f64, outage: (f64, f64), use_mag: bool) -> Scenario {
     // is 20× quieter so that the tilt stays small through the outage: the
     // tilt-compensated azimuth errs by (Z/H)·tilt (Z/H ≈ 3 at Moscow), and
     // with GNSS lost nothing but the SINS holds the tilt.
+    let head = mission_head("ekf-mag-test", duration_s, &BOX_1500);
     let text = format!(
-        r#"
-schema_version = 1
-name = "ekf-mag-test"
-duration_s = {duration_s}
-[rates]
-imu_hz = 100.0
-output_hz = 10.0
-[flight.initial]
-lat_deg = 55.75
-lon_deg = 37.62
-alt_m = 300.0
-heading_deg = 0.0
-airspeed_m_s = 25.0
-[[flight.mission.waypoints]]
-north_m = 1500.0
-east_m = 0.0
-alt_m = 320.0
-airspeed_m_s = 25.0
-[[flight.mission.waypoints]]
-north_m = 1500.0
-east_m = 1500.0
-alt_m = 300.0
-airspeed_m_s = 25.0
-[[flight.mission.waypoints]]
-north_m = 0.0
-east_m = 1500.0
-alt_m = 320.0
-airspeed_m_s = 25.0
-[[flight.mission.waypoints]]
-north_m = 0.0
-east_m = 0.0
-alt_m = 300.0
-airspeed_m_s = 25.0
-[imu]
+        r#"{head}[imu]
 preset = "ideal"
 gyro.arw_deg_rt_h = [0.05, 0.05, 1.0]
 gyro.turn_on_bias_sigma_deg_h = [1.0, 1.0, 30.0]

@@ -3,38 +3,22 @@
 
 use insloop_core::sim::{run, RunStatus, Scenario};
 
+mod common;
+use common::mission::mission_head;
+
 /// A 10-min box mission at 300 m, 25 m/s, calm air.
 fn scenario(imu: &str, source: &str, extra: &str) -> String {
+    let head = mission_head(
+        "test",
+        600.0,
+        &[
+            (2000.0, 0.0, 320.0),
+            (2000.0, 2000.0, 320.0),
+            (0.0, 2000.0, 300.0),
+        ],
+    );
     format!(
-        r#"
-schema_version = 1
-name = "test"
-duration_s = 600.0
-[rates]
-imu_hz = 100.0
-output_hz = 10.0
-[flight.initial]
-lat_deg = 55.75
-lon_deg = 37.62
-alt_m = 300.0
-heading_deg = 0.0
-airspeed_m_s = 25.0
-[[flight.mission.waypoints]]
-north_m = 2000.0
-east_m = 0.0
-alt_m = 320.0
-airspeed_m_s = 25.0
-[[flight.mission.waypoints]]
-north_m = 2000.0
-east_m = 2000.0
-alt_m = 320.0
-airspeed_m_s = 25.0
-[[flight.mission.waypoints]]
-north_m = 0.0
-east_m = 2000.0
-alt_m = 300.0
-airspeed_m_s = 25.0
-[imu]
+        r#"{head}[imu]
 preset = "{imu}"
 [navigation]
 source = "{source}"

@@ -1,6 +1,7 @@
 //! Helpers shared by the SINS validation tests.
 #![allow(dead_code)]
 
+pub mod mission;
 pub mod thermal;
 
 use insloop_core::earth::Earth;
