@@ -331,8 +331,17 @@ impl Default for Earth {
 /// Wrap an angle to (−π, π].
 #[inline]
 pub fn wrap_pi(x: f64) -> f64 {
-    let y =
-        (x + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI;
+    use std::f64::consts::PI;
+    let a = x + PI;
+    // (x + π) mod 2π − π. fmod of a value already in [0, 2π) is that value
+    // exactly (and so is rem_euclid), so the common in-range case skips the
+    // libm call and gives the same bits.
+    let r = if (0.0..2.0 * PI).contains(&a) {
+        a
+    } else {
+        a.rem_euclid(2.0 * PI)
+    };
+    let y = r - PI;
     if y == -std::f64::consts::PI {
         std::f64::consts::PI
     } else {
@@ -391,6 +400,35 @@ mod tests {
     fn wrap() {
         assert!((wrap_pi(3.0 * std::f64::consts::PI) - std::f64::consts::PI).abs() < 1e-12);
         assert!((wrap_pi(-0.5) + 0.5).abs() < 1e-15);
+    }
+
+    #[test]
+    fn wrap_fast_path_is_bit_identical() {
+        // The in-range shortcut must give the bits of the plain formula.
+        use std::f64::consts::PI;
+        let plain = |x: f64| {
+            let y = (x + PI).rem_euclid(2.0 * PI) - PI;
+            if y == -PI {
+                PI
+            } else {
+                y
+            }
+        };
+        let mut xs = vec![0.0, -0.0, PI, -PI, 2.0 * PI, -2.0 * PI, 1e-300, -1e-300];
+        // The neighbours of ±π and ±2π, a few ulp either side.
+        for e in [PI, -PI, 2.0 * PI, -2.0 * PI] {
+            for k in 1..8u64 {
+                xs.push(f64::from_bits(e.to_bits() + k));
+                xs.push(f64::from_bits(e.to_bits() - k));
+            }
+        }
+        for k in 0..20_001 {
+            xs.push(-10.0 + 1e-3 * k as f64);
+        }
+        for x in xs {
+            assert_eq!(wrap_pi(x).to_bits(), plain(x).to_bits(), "x = {x:e}");
+        }
+        assert!(wrap_pi(f64::NAN).is_nan());
     }
 
     #[test]
