@@ -431,7 +431,8 @@ impl Flight {
         if !self.status.is_ok() {
             return self.status;
         }
-        if self.step_index.is_multiple_of(self.control_divisor) {
+        // The usual divisor 1 skips the 64-bit division (tens of cycles).
+        if self.control_divisor == 1 || self.step_index.is_multiple_of(self.control_divisor) {
             let cmd = self.guidance.step(&nav.nav);
             self.last_command = cmd;
             self.last_u_cmd = self.autopilot.step(nav, &cmd);
@@ -480,15 +481,23 @@ impl Flight {
         self.c_nb_of = (s.q_nb, c);
         // Row 2 of c_nb is the Up components of the body axes: body x up =
         // sin θ; body z (down) pointing up means inverted.
-        let v_air_b = c.transpose() * (s.v_n - self.last_env.wind_n);
-        let va = v_air_b.norm();
-        if c[(2, 0)].abs() > self.sin_pitch_max || c[(2, 2)] > 0.0 || va < self.va_min {
+        // Airspeed from the Earth-axes air velocity (a rotation keeps the
+        // norm), compared squared: no square root.
+        let d = s.v_n - self.last_env.wind_n;
+        if c[(2, 0)].abs() > self.sin_pitch_max
+            || c[(2, 2)] > 0.0
+            || d.norm_squared() < self.va_min * self.va_min
+        {
             self.status = FlightStatus::LossOfControl { t_s: t };
             return;
         }
-        // |α| > α0 without an atan2: |w| cos α0 > u sin α0 (u > 0), or u ≤ 0.
+        // Body u and w of the air velocity (columns 0 and 2 of c_nb; v is not
+        // needed). |α| > α0 without an atan2: |w| cos α0 > u sin α0 (u > 0),
+        // or u ≤ 0.
+        let u = c[(0, 0)] * d.x + c[(1, 0)] * d.y + c[(2, 0)] * d.z;
+        let w = c[(0, 2)] * d.x + c[(1, 2)] * d.y + c[(2, 2)] * d.z;
         let (sa0, ca0) = self.sin_cos_alpha_stall;
-        if v_air_b.x <= 0.0 || v_air_b.z.abs() * ca0 > v_air_b.x * sa0 {
+        if u <= 0.0 || w.abs() * ca0 > u * sa0 {
             self.stall_s += self.dt_s;
             if self.stall_s > 1.0 {
                 self.status = FlightStatus::Stall { t_s: t };

@@ -143,6 +143,9 @@ impl Sim {
         self.last_thermal = (self.thermal.model.temp_c(), self.thermal.sensor.reading_c());
         let mut first = Some((self.flight.t_s(), self.row()));
         let mut nav_in = self.flight.truth_nav(self.sensors.pitot.last_m_s());
+        // Steps to the next row: a countdown instead of `k % every` (a 64-bit
+        // division each step).
+        let mut to_row = self.every;
         for k in 1..=self.steps {
             // 1. Truth dynamics over (t_{k−1}, t_k], the autopilot fed by the
             //    navigation input formed at t_{k−1}.
@@ -194,7 +197,9 @@ impl Sim {
                 NavSource::Truth => self.flight.truth_nav(self.sensors.pitot.last_m_s()),
                 NavSource::Sins => self.navigator.output(),
             };
-            if k % self.every == 0 {
+            to_row -= 1;
+            if to_row == 0 {
+                to_row = self.every;
                 let row = self.row();
                 self.push(&row, &mut out);
             }
