@@ -333,15 +333,9 @@ impl Default for Earth {
 pub fn wrap_pi(x: f64) -> f64 {
     use std::f64::consts::PI;
     let a = x + PI;
-    // (x + π) mod 2π − π. fmod of a value already in [0, 2π) is that value
-    // exactly (and so is rem_euclid), so the common in-range case skips the
-    // libm call and gives the same bits.
-    let r = if (0.0..2.0 * PI).contains(&a) {
-        a
-    } else {
-        a.rem_euclid(2.0 * PI)
-    };
-    let y = r - PI;
+    // (x + π) mod 2π − π; near the range (the usual case) without fmod,
+    // same bits.
+    let y = crate::near::rem_euclid_near(a, 2.0 * PI) - PI;
     if y == -std::f64::consts::PI {
         std::f64::consts::PI
     } else {
@@ -422,8 +416,8 @@ mod tests {
                 xs.push(f64::from_bits(e.to_bits() - k));
             }
         }
-        for k in 0..20_001 {
-            xs.push(-10.0 + 1e-3 * k as f64);
+        for k in 0..40_001 {
+            xs.push(-20.0 + 1e-3 * k as f64);
         }
         for x in xs {
             assert_eq!(wrap_pi(x).to_bits(), plain(x).to_bits(), "x = {x:e}");

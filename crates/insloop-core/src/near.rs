@@ -235,6 +235,24 @@ fn exp_near(x: f64, x0: f64, e0: f64) -> f64 {
     e0 * p
 }
 
+/// `x.rem_euclid(m)` (m > 0) with the same bits, without the fmod call when
+/// x is within one period of [0, m) — the usual case for wrapped angles.
+/// In [0, m) and (−m, 0) fmod returns x itself, and rem_euclid then adds m
+/// for a negative x, as here; in [m, 2m) fmod's exact result is x − m, which
+/// is exact in floating point too (Sterbenz: m/2 ≤ x ≤ 2m).
+#[inline]
+pub fn rem_euclid_near(x: f64, m: f64) -> f64 {
+    if (0.0..m).contains(&x) {
+        x
+    } else if x < 0.0 && x > -m {
+        x + m
+    } else if (m..2.0 * m).contains(&x) {
+        x - m
+    } else {
+        x.rem_euclid(m)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -242,6 +260,36 @@ mod tests {
     /// Distance in units in the last place.
     fn ulps(a: f64, b: f64) -> f64 {
         ((a - b) / (f64::EPSILON * a.abs().max(b.abs()).max(f64::MIN_POSITIVE))).abs()
+    }
+
+    #[test]
+    fn rem_euclid_near_is_rem_euclid_bit_for_bit() {
+        use std::f64::consts::PI;
+        for m in [2.0 * PI, 360.0] {
+            let mut xs = vec![0.0, -0.0, 1e-300, -1e-300, f64::INFINITY];
+            // Each period boundary and a few ulp either side of it.
+            for k in -3i32..=3 {
+                let e = f64::from(k) * m;
+                xs.push(e);
+                for u in 1..6u64 {
+                    xs.push(f64::from_bits(e.to_bits() + u));
+                    if e != 0.0 {
+                        xs.push(f64::from_bits(e.to_bits() - u));
+                    }
+                }
+            }
+            for i in 0..40_001 {
+                xs.push(m * (-3.5 + 7.0 * f64::from(i) / 40_000.0));
+            }
+            for x in xs {
+                let (a, b) = (rem_euclid_near(x, m), x.rem_euclid(m));
+                assert!(
+                    a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                    "m = {m}, x = {x:e}: {a:e} vs {b:e}"
+                );
+            }
+        }
+        assert!(rem_euclid_near(f64::NAN, 360.0).is_nan());
     }
 
     #[test]

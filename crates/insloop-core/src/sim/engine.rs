@@ -469,15 +469,10 @@ fn wrap180(x: f64) -> f64 {
     180.0 - rem_360(180.0 - x)
 }
 
-/// x.rem_euclid(360) without the fmod call when x is in [0, 360) already
-/// (where rem_euclid returns x itself, −0.0 included).
+/// x.rem_euclid(360), without the fmod call near the range.
 #[inline]
 fn rem_360(x: f64) -> f64 {
-    if (0.0..360.0).contains(&x) {
-        x
-    } else {
-        x.rem_euclid(360.0)
-    }
+    crate::near::rem_euclid_near(x, 360.0)
 }
 
 fn flight_status(s: &FlightStatus) -> RunStatus {
