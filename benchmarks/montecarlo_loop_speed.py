@@ -93,8 +93,10 @@ def main() -> None:
         a = ap.parse_args(args)
         big(a.runs, a.duration, a.threads)
         return
-    n = int(args[0]) if args else 16
-    dur = float(args[1]) if len(args) > 1 else 600.0
+    # 32 thesis flights (20 min): enough work that the per-call Python part
+    # (scenario, Dataset, CF attributes: ~0.1 s) does not hide the 2-thread scaling.
+    n = int(args[0]) if args else 32
+    dur = float(args[1]) if len(args) > 1 else 1200.0
     print(f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores")
     text = open(scenario_path("thesis-tc")).read()
 
