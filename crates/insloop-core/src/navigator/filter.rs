@@ -910,15 +910,7 @@ fn sandwich_body(a: &Cols9, q_vel: &M3, q_att: &M3, dt: f64, p: &mut DMatrix<f64
     }
 
     // M = P + QΔt/2 (in place).
-    for r in 0..3 {
-        for c in 0..3 {
-            p[(VEL + r, VEL + c)] += hdt * q_vel[(r, c)];
-            p[(ATT + r, ATT + c)] += hdt * q_att[(r, c)];
-        }
-    }
-    for j in 0..m {
-        p[(K + j, K + j)] += hdt * w.q_diag[j];
-    }
+    add_half_q(p, q_vel, q_att, &w.q_diag[..m], hdt);
 
     // T₁ = Φ₁₁M₁₁ + Φ₁₂M₂₁ (9 × 9), T₂ = Φ₁₁M₁₂ + Φ₁₂M₂₂ (9 × m): one
     // column of M at a time, [Φ₁₁ Φ₁₂] times it.
@@ -981,14 +973,20 @@ fn sandwich_body(a: &Cols9, q_vel: &M3, q_att: &M3, dt: f64, p: &mut DMatrix<f64
             *v = t2j[c] * g;
         }
     }
+    add_half_q(p, q_vel, q_att, &w.q_diag[..m], hdt);
+}
+
+/// P += QΔt/2 on Q's non-zero blocks (velocity, attitude, the sensor diagonal).
+#[inline(always)]
+fn add_half_q(p: &mut DMatrix<f64>, q_vel: &M3, q_att: &M3, q_diag: &[f64], hdt: f64) {
     for r in 0..3 {
         for c in 0..3 {
             p[(VEL + r, VEL + c)] += hdt * q_vel[(r, c)];
             p[(ATT + r, ATT + c)] += hdt * q_att[(r, c)];
         }
     }
-    for j in 0..m {
-        p[(K + j, K + j)] += hdt * w.q_diag[j];
+    for (j, q) in q_diag.iter().enumerate() {
+        p[(K + j, K + j)] += hdt * q;
     }
 }
 
