@@ -73,24 +73,29 @@ def test_results_do_not_depend_on_threads():
 
 def test_ctrl_c_keeps_the_pairs_completed_before_it():
     # Ctrl-C arrives as a KeyboardInterrupt in the calling thread; raising it
-    # from the progress callback after the 2 settings x 2 arms x 2 pairs = 8th
-    # flight stops the comparison there. The two completed pairs must come
-    # back with exactly the figures of a comparison asked for 2 pairs.
+    # from the progress callback stops the comparison there. Pair k is 4
+    # flights (2 settings x 2 arms). Cut after 10 flights, in the middle of
+    # run 2: the half-flown run must be dropped in every setting, and the two
+    # whole pairs must give exactly the figures of a comparison asked for 2.
     no = insloop.load_scenario("thesis-no-tc", {"duration_s": 20.0})
     tc = insloop.load_scenario("thesis-tc", {"duration_s": 20.0})
     seen = []
 
     def progress(n):
         seen.append(n)
-        if len(seen) == 8:
+        if len(seen) == 10:
             raise KeyboardInterrupt
 
-    cut = paired_comparison(no, tc, 5, threads=1, progress=progress)
+    cut = paired_comparison(no, tc, 5, threads=2, progress=progress)
     full = paired_comparison(no, tc, 2, threads=1)
     assert cut.interrupted and not full.interrupted
     assert cut.completed == 2 and full.completed == 2
     assert cut.metrics == full.metrics
+    assert cut.stats == full.stats
     assert cut.figures() == full.figures()
+    # The interrupt request reached no later call: a run afterwards is whole.
+    after = insloop.run(no)
+    assert after.status == "ok" and after.dataset.t_s.values[-1] == 20.0
 
 
 def test_run_metrics_are_the_error_norms():

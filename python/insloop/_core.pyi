@@ -216,3 +216,8 @@ def scenario_run(text: str, source: str = "scenario", run_index: int = 0) -> dic
 
 def scenario_json_schema() -> str: ...
 def scenario_budget(text: str, source: str = "scenario", step_s: float = 0.1) -> dict[str, Any]: ...
+
+# ---- Ctrl-C: crates/insloop-py/src/interrupt.rs ----
+
+def request_interrupt() -> None:
+    """Ask every core loop running now to stop (as Ctrl-C does), for flights on worker threads."""

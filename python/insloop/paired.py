@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from . import _core
 from .result import Result
 from .sim import Scenario, run
 
@@ -247,6 +248,8 @@ def paired_comparison(
         stats = {a: float(v) for a, v in res.dataset.attrs.items() if a.startswith("stat_")}
         return job, run_metrics(res), stats, None
 
+    per_run = len(variants)
+    done = 0
     with ThreadPoolExecutor(max_workers=max(1, threads)) as pool:
         try:
             for (setting, name, _, k), m, st, why in pool.map(one, jobs):
@@ -255,11 +258,24 @@ def paired_comparison(
                 else:
                     out.metrics[setting][name][k] = m
                     out.stats[setting][name][k] = st
+                done += 1
                 if progress:
                     progress(1)
         except KeyboardInterrupt:
-            # Flights not started are dropped; the running ones end on their
-            # own (pool.map yields in order, so what was counted is complete).
+            # The flights running on the workers never see the signal (Python
+            # delivers it to this thread): pass it on, drop the queued ones.
+            _core.request_interrupt()
             pool.shutdown(wait=False, cancel_futures=True)
             out.interrupted = True
+    if out.interrupted:
+        # Keep whole runs only: run k of every setting and experiment, so that
+        # every figure covers the same pairs as a comparison asked for that
+        # many (pool.map yields in job order; `done` counts what was stored).
+        keep = done // per_run
+        for table in (out.metrics, out.stats):
+            for by_exp in table.values():
+                for by_run in by_exp.values():
+                    for k in [k for k in by_run if k >= keep]:
+                        del by_run[k]
+        out.failures = [f for f in out.failures if f.run < keep]
     return out

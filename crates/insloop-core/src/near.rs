@@ -9,12 +9,15 @@
 //! returns, for nearby arguments, that value plus the difference by the
 //! angle-addition identities, the small-angle functions as truncated Taylor
 //! series whose first omitted term is below 1e-17 of the kept ones: every
-//! result is within a few ulp of libm's, and — the anchor being a libm value,
+//! result differs from libm's by a few ε in absolute terms (a few ulp for
+//! values of order one; sin/cos/atan near zero are compared absolutely, so
+//! there the relative difference can be larger, at ~1e-18 rad), and — the
+//! anchor being a libm value,
 //! not the previous result — no error builds up from call to call. Beyond
 //! the series' range libm is called and becomes the new anchor.
 
 /// Largest |d| (rad) for the sin/cos series: the omitted terms d⁹/9! and
-/// d¹⁰/10! are < 1e-30 of d there.
+/// d¹⁰/10! are < 3e-30 of d there.
 const SIN_COS_MAX: f64 = 1e-3;
 /// Largest |t| for the atan and asin series: the omitted term t¹¹/11 is
 /// < 2e-18 of t there.

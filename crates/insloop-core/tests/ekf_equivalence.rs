@@ -123,7 +123,12 @@ fn val_fast_filter_equals_the_dense_reference_over_a_flight() {
     for (imu, sf, n_expected) in [("ideal", false, 15), ("tactical", true, 39)] {
         let mut fast = navigator(earth, &data, imu, sf, false);
         let mut dense = navigator(earth, &data, imu, sf, true);
-        // The fast path without the AVX code: the same bits.
+        // The fast path without the AVX code: the same bits. (On a CPU
+        // without AVX both are the plain path; say so rather than pass quietly.)
+        #[cfg(target_arch = "x86_64")]
+        if !std::is_x86_feature_detected!("avx") {
+            eprintln!("no AVX on this CPU: the AVX-vs-plain bit check compares the plain path with itself");
+        }
         let mut plain = navigator(earth, &data, imu, sf, false);
         plain.aiding_mut().unwrap().ekf.set_avx(false);
         assert_eq!(fast.aiding().unwrap().ekf.covariance().nrows(), n_expected);

@@ -429,11 +429,12 @@ fn compensated_stats(
 /// the default chamber of `thesis-tc`), the compensated POST, SIGMA and MO
 /// of every accelerometer and gyro axis along the reference flight have the
 /// same mean (Welch t) and spread (variance ratio F) with either draw. 18
-/// statistics × 2 tests at an overall level of 1 % (Bonferroni): |t| ≤ 3.60
-/// (Student t, 78 dof, two-sided 1 − 0.01/36) and F(39, 39) within
-/// [0.319, 3.131] (scipy.stats t.ppf / f.ppf). A bin-noise s.d. of σ/√(n/2)
-/// instead of σ/√n fails it: the spread of the compensated MO (the fitted
-/// c0's error) grows by √2, F = 3.56 on accel x.
+/// statistics × 2 tests at an overall level of 1 % (Bonferroni, α = 0.01/36
+/// per test, two-sided): |t| ≤ 3.808 (Student t, 78 dof, t.ppf(1 − α/2))
+/// and F(39, 39) within [0.2996, 3.3375] (f.ppf(α/2), f.ppf(1 − α/2);
+/// scipy.stats). A bin-noise s.d. of σ/√(n/2) instead of σ/√n fails it: the
+/// spread of the compensated MO (the fitted c0's error) grows by √2,
+/// F = 3.56 on accel x.
 #[test]
 fn val_bin_rate_calibration_has_the_sampled_distribution() {
     use insloop_core::thermal::{ChamberSensor, ThermalConfig};
@@ -470,9 +471,9 @@ fn val_bin_rate_calibration_has_the_sampled_distribution() {
             mean(&b),
             f.sqrt()
         );
-        assert!(t.abs() <= 3.60, "{what}: means differ, t = {t:.2}");
+        assert!(t.abs() <= 3.808, "{what}: means differ, t = {t:.2}");
         assert!(
-            (0.319..=3.131).contains(&f),
+            (0.2996..=3.3375).contains(&f),
             "{what}: spreads differ, F = {f:.3}"
         );
     }

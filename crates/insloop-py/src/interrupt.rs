@@ -46,3 +46,17 @@ pub fn run<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) -> (T, Option<
         Err(p) => std::panic::resume_unwind(p),
     }
 }
+
+/// Ask every core loop running now to stop (as Ctrl-C does). For a caller
+/// whose flights run on Python worker threads, where signals never arrive:
+/// it catches KeyboardInterrupt on the main thread and passes it on. Each
+/// call clears the flag when it starts and ends, so later calls run normally.
+#[pyfunction]
+fn request_interrupt() {
+    insloop_core::interrupt::request();
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(request_interrupt, m)?)?;
+    Ok(())
+}

@@ -25,5 +25,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     montecarlo::register(m)?;
     compensate::register(m)?;
     budget::register(m)?;
+    interrupt::register(m)?;
     Ok(())
 }
