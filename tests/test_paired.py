@@ -95,7 +95,7 @@ def test_ctrl_c_keeps_the_pairs_completed_before_it():
     assert cut.figures() == full.figures()
     # The interrupt request reached no later call: a run afterwards is whole.
     after = insloop.run(no)
-    assert after.status == "ok" and after.dataset.t_s.values[-1] == 20.0
+    assert after.status == "ok" and abs(after.dataset.t_s.values[-1] - 20.0) < 1e-9
 
 
 def test_run_metrics_are_the_error_norms():
