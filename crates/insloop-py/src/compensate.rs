@@ -3,6 +3,7 @@
 //! corrected = (raw − b̂(T_meas)) / (1 + ŝ(T_meas)) (docs/arch-thermal.md).
 //! Increments take each row's own interval, so logger jitter is exact.
 
+use crate::convert::rows_v3_len;
 use crate::errors::{bad_arg, to_py};
 use insloop_core::attitude::V3;
 use insloop_core::thermal::{CompensationTable, Compensator};
@@ -11,20 +12,6 @@ use numpy::{PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 
 type ArrayPair<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
-
-fn rows(a: &PyReadonlyArray2<'_, f64>, name: &str, n: usize) -> PyResult<Vec<V3>> {
-    let v = a.as_array();
-    if v.shape() != [n, 3] {
-        return Err(bad_arg(format!(
-            "{name}: expected shape ({n}, 3), got {:?}",
-            v.shape()
-        )));
-    }
-    Ok(v.rows()
-        .into_iter()
-        .map(|r| V3::new(r[0], r[1], r[2]))
-        .collect())
-}
 
 fn array<'py>(py: Python<'py>, v: &[V3]) -> Bound<'py, PyArray2<f64>> {
     let flat: Vec<f64> = v.iter().flat_map(|x| [x.x, x.y, x.z]).collect();
@@ -55,8 +42,8 @@ fn compensate_imu<'py>(
             temp[i]
         )));
     }
-    let mut g = rows(&gyro, "gyro", n)?;
-    let mut a = rows(&accel, "accel", n)?;
+    let mut g = rows_v3_len("gyro", &gyro, n)?;
+    let mut a = rows_v3_len("accel", &accel, n)?;
     let dt = match dt_s {
         Some(d) => {
             let d = d.as_array().to_vec();

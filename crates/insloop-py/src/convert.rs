@@ -134,6 +134,18 @@ pub fn rows_v3(name: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<V3>> {
     Ok(rows::<3>(name, a)?.into_iter().map(V3::from).collect())
 }
 
+/// Rows of an (n, 3) float64 array as vectors, `n` set by another argument
+/// (one row per sample); `name` names the argument.
+pub fn rows_v3_len(name: &str, a: &PyReadonlyArray2<'_, f64>, n: usize) -> PyResult<Vec<V3>> {
+    if a.shape() != [n, 3] {
+        return Err(bad_arg(format!(
+            "{name}: expected shape ({n}, 3), got {:?}",
+            a.shape()
+        )));
+    }
+    rows_v3(name, a)
+}
+
 /// Vectors from an (N, 3) float64 array or from three float64 columns of
 /// one length (a tuple or list of 1-D arrays: a table's columns as they are,
 /// without stacking them first); `name` names the argument.

@@ -5,7 +5,7 @@
 //! checked once, into the core's parameter types; each function then calls
 //! one core function.
 
-use crate::convert::{py_to_toml, ser_to_py};
+use crate::convert::{py_to_toml, rows_v3_len, ser_to_py};
 use crate::errors::{bad_arg, to_py};
 use insloop_core::attitude::V3;
 use insloop_core::scenario::from_toml_value;
@@ -238,20 +238,6 @@ fn thermal_series<'py>(
     Ok(d)
 }
 
-fn rows3(a: &PyReadonlyArray2<'_, f64>, name: &str, n: usize) -> PyResult<Vec<V3>> {
-    let v = a.as_array();
-    if v.shape() != [n, 3] {
-        return Err(bad_arg(format!(
-            "{name}: expected shape ({n}, 3), got {:?}",
-            v.shape()
-        )));
-    }
-    Ok(v.rows()
-        .into_iter()
-        .map(|r| V3::new(r[0], r[1], r[2]))
-        .collect())
-}
-
 type ArrayPair<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
 
 /// Apply a compensation table to raw rates (or increments over `dt_s`) given
@@ -269,8 +255,8 @@ fn thermal_compensate<'py>(
     let table = table_arg(table)?;
     let temp = temp_meas_c.as_array().to_vec();
     let n = temp.len();
-    let mut g = rows3(&gyro, "gyro", n)?;
-    let mut a = rows3(&accel, "accel", n)?;
+    let mut g = rows_v3_len("gyro", &gyro, n)?;
+    let mut a = rows_v3_len("accel", &accel, n)?;
     if let Some(dt) = dt_s {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(bad_arg(format!("dt_s: must be > 0, got {dt}")));
