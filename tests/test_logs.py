@@ -313,3 +313,26 @@ def test_gnss_aided_replays_a_log_through_the_filter(px4_log, tmp_path, capsys):
     assert "GNSS-aided" in capsys.readouterr().out
     ds = insloop.load_result(out).dataset
     assert ds.attrs["filter"] == "ekf" and "sd_east_m" in ds
+
+
+def test_ctrl_c_during_a_log_replay_keeps_the_states_computed(tmp_path, monkeypatch):
+    # Ctrl-C in the core comes out of insloop.replay as a KeyboardInterrupt
+    # carrying the states computed so far (test_nothing_lost.py checks that
+    # with a real signal); the log branch of the CLI must save them and exit
+    # 130, as the IMU-file branch does. Here the log replay is cut at once
+    # with a partial result made by a real replay of the same log.
+    import insloop.logs as logs
+
+    part = replay_log(read_log(EVENTS))
+
+    def interrupted(*args, **kwargs):
+        exc = KeyboardInterrupt("interrupted at t = 1 s")
+        exc.partial_result = part
+        raise exc
+
+    monkeypatch.setattr(logs, "replay_log", interrupted)
+    out = tmp_path / "cut.nc"
+    rc = cli.main(["replay", str(EVENTS), "-o", str(out), "--no-report"])
+    assert rc == 130
+    kept = insloop.load_result(out).dataset
+    assert kept.sizes["t_s"] == part.dataset.sizes["t_s"]

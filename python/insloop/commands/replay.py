@@ -79,6 +79,22 @@ def _check_out(path: Path) -> None:
     check_writable(path.parent)
 
 
+def save_partial(exc: KeyboardInterrupt, out) -> int:
+    """Ctrl-C during a replay: write the states computed so far to `out`
+    (the exception carries them) and return the exit code; re-raise if it
+    carries none."""
+    part = getattr(exc, "partial_result", None)
+    if part is None:
+        raise exc
+    path = part.to_netcdf(out)
+    print(
+        f"insloop: interrupted: {part.status}; the {part.dataset.sizes['t_s']} states "
+        f"computed are in {path}",
+        file=sys.stderr,
+    )
+    return EXIT_INTERRUPTED
+
+
 def main(args: argparse.Namespace) -> int:
     from ..logs import is_log
 
@@ -128,16 +144,7 @@ def main(args: argparse.Namespace) -> int:
                 imu_model=args.imu_model,
             )
     except KeyboardInterrupt as exc:
-        part = getattr(exc, "partial_result", None)
-        if part is None:
-            raise
-        path = part.to_netcdf(out)
-        print(
-            f"insloop: interrupted: {part.status}; the {part.dataset.sizes['t_s']} states "
-            f"computed are in {path}",
-            file=sys.stderr,
-        )
-        return EXIT_INTERRUPTED
+        return save_partial(exc, out)
     if args.compensation:
         res.dataset.attrs.update(source=str(args.file), compensation=str(args.compensation))
     path = res.to_netcdf(out)

@@ -23,18 +23,24 @@ def main(args: argparse.Namespace) -> int:
             )
     log = read_log(args.file, init=args.init, **log_kwargs(args))
     print(log.summary())
-    res = replay_log(
-        log,
-        init=None,
-        compensation=args.compensation,
-        algorithm=args.algorithm,
-        earth=args.earth,
-        vertical=args.vertical,
-        gravity=args.gravity,
-        output_rate_hz=args.output_rate_hz,
-        gnss_aided=args.gnss_aided,
-        imu_model=getattr(args, "imu_model", None),
-    )
+    try:
+        res = replay_log(
+            log,
+            init=None,
+            compensation=args.compensation,
+            algorithm=args.algorithm,
+            earth=args.earth,
+            vertical=args.vertical,
+            gravity=args.gravity,
+            output_rate_hz=args.output_rate_hz,
+            gnss_aided=args.gnss_aided,
+            imu_model=getattr(args, "imu_model", None),
+        )
+    except KeyboardInterrupt as exc:
+        # The SINS states computed before Ctrl-C are kept, as for IMU files.
+        from .replay import save_partial
+
+        return save_partial(exc, args.out)
     path = res.to_netcdf(args.out)
     ds = res.dataset
     span = float(ds.t_s[-1] - ds.t_s[0])
