@@ -11,7 +11,8 @@ echo "== install (builds the Rust core in release mode)"
 echo "== rust: format, lint, tests"
 cargo fmt --all --check
 cargo clippy --workspace --all-targets -- -D warnings
-# --release: the same artifacts the install just built (no third full build).
+# --release: the long physics tests need optimised code. (The install builds
+# the `dist` profile: release plus LTO, see Cargo.toml.)
 cargo test --release -p insloop-core --quiet
 
 echo "== python: lint, tests"
