@@ -203,3 +203,27 @@ def test_initial_sins_errors_are_applied():
     ds = insloop.run(sc).dataset
     assert float(ds.err_heading_deg[0]) == pytest.approx(0.5, abs=1e-9)
     assert float(ds.err_north_m[0]) == pytest.approx(10.0, abs=1e-6)
+
+
+def test_the_table_says_a_fixed_vertical_channel_holds_the_height(tmp_path):
+    # [ins] vertical = "fixed" copies the reference height into the SINS, so
+    # its height error is zero by construction: the table prints "held" (and
+    # a line saying why), not a zero that reads like a result; an inertial
+    # channel prints its RMS.
+    paths = []
+    for name, vertical in (("held", "fixed"), ("free", "inertial")):
+        sc = insloop.load_scenario(
+            "ideal-imu", {"name": name, "duration_s": 20.0, "ins": {"vertical": vertical}}
+        )
+        paths.append(tmp_path / f"{name}.toml")
+        paths[-1].write_text(sc.text)
+    r = cli("compare", *paths, "-o", tmp_path / "o", "--json")
+    runs = {x["scenario"]: x for x in json.loads(r.stdout)["runs"]}
+    assert runs["held"]["vertical_channel"] == "fixed"
+    assert runs["free"]["vertical_channel"] == "inertial"
+    r = cli("compare", *paths, "-o", tmp_path / "o2")
+    assert r.returncode == 0, r.stderr
+    rows = {line.split()[0]: line.split() for line in r.stdout.splitlines() if line}
+    assert rows["held"][4] == "held"
+    assert float(rows["free"][4]) > 0.0
+    assert '[ins] vertical = "fixed"' in r.stdout

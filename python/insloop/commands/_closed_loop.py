@@ -123,6 +123,11 @@ def run_and_report(
                 file=sys.stderr,
             )
     summaries = {n: run_summary(n, r, paths[n]) for n, r in results.items()}
+    for label, sc in zip(labels, scs, strict=True):
+        if label in summaries:
+            # A fixed vertical channel copies the reference height: its zero
+            # height error is by construction, which the table says.
+            summaries[label]["vertical_channel"] = sc.resolved["ins"]["vertical"]
     _print_table(summaries, stream)
     notes, extra = list(extra_notes or []), list(extra_tables or [])
     names = list(results)
@@ -197,8 +202,15 @@ def _print_table(summaries: dict[str, dict[str, Any]], stream: Any) -> None:
     for name, s in summaries.items():
         m = s["metrics"]
         h, u, hd = (m.get(k, nan) for k in ("err_horizontal_m", "err_up_m", "err_heading_deg"))
+        alt = "held" if s.get("vertical_channel") == "fixed" else f"{u['rms']:.4g}"
         print(
             f"{name:<{width}}  {s['status']:<{sw}}  {h['rms']:>15.4g}{h['max']:>15.4g}"
-            f"{u['rms']:>12.4g}{hd['rms']:>19.4g}",
+            f"{alt:>12}{hd['rms']:>19.4g}",
+            file=stream,
+        )
+    if any(s.get("vertical_channel") == "fixed" for s in summaries.values()):
+        print(
+            "(alt RMS 'held': the SINS vertical channel is fixed to the reference height,"
+            ' [ins] vertical = "fixed")',
             file=stream,
         )
