@@ -24,19 +24,7 @@ use super::propulsion::{PropOutput, Propeller};
 use crate::attitude::{orthonormalise, M3, V3};
 use crate::earth::Earth;
 use crate::near;
-use nalgebra::{SVector, UnitQuaternion, Vector4};
-
-const N: usize = 19;
-type X = SVector<f64, N>;
-// indices into X
-const LAT: usize = 0;
-const LON: usize = 1;
-const ALT: usize = 2;
-const VN: usize = 3;
-const Q: usize = 6;
-const W: usize = 10;
-const DTH: usize = 13;
-const DV: usize = 16;
+use nalgebra::{UnitQuaternion, Vector4};
 
 /// Inputs held constant over one step.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -226,28 +214,6 @@ impl RigidBody {
         self.j
     }
 
-    fn pack(s: &RigidBodyState) -> X {
-        let mut x = X::zeros();
-        x[LAT] = s.lat;
-        x[LON] = s.lon;
-        x[ALT] = s.alt_m;
-        x.fixed_rows_mut::<3>(VN).copy_from(&s.v_n);
-        x.fixed_rows_mut::<4>(Q).copy_from(&s.q_nb);
-        x.fixed_rows_mut::<3>(W).copy_from(&s.omega_ib_b);
-        x
-    }
-
-    fn unpack(x: &X) -> RigidBodyState {
-        RigidBodyState {
-            lat: x[LAT],
-            lon: x[LON],
-            alt_m: x[ALT],
-            v_n: x.fixed_rows::<3>(VN).into_owned(),
-            q_nb: x.fixed_rows::<4>(Q).into_owned(),
-            omega_ib_b: x.fixed_rows::<3>(W).into_owned(),
-        }
-    }
-
     /// State derivative and auxiliary outputs.
     #[inline]
     pub fn derivative(&self, s: &RigidBodyState, u: &StepInput) -> (RigidBodyState, V3, V3, Aux) {
@@ -337,14 +303,15 @@ impl RigidBody {
         (ds, w, f_imu_b, aux)
     }
 
+    /// The RK4 derivative: the state's, and those of the increments (ω_ib^b, f_imu).
     #[inline(always)]
-    fn f(&self, x: &X, u: &StepInput, anchors: Option<&mut StageAnchors>) -> X {
-        let s = Self::unpack(x);
-        let (ds, w, f, _) = self.eval(&s, u, anchors);
-        let mut dx = Self::pack(&ds);
-        dx.fixed_rows_mut::<3>(DTH).copy_from(&w);
-        dx.fixed_rows_mut::<3>(DV).copy_from(&f);
-        dx
+    fn f(&self, s: &RigidBodyState, u: &StepInput, anchors: Option<&mut StageAnchors>) -> Stage {
+        let (ds, w, f, _) = self.eval(s, u, anchors);
+        Stage {
+            s: ds,
+            dth: w,
+            dv: f,
+        }
     }
 
     /// Advance `s` by `dt` with `substeps` classical RK4 substeps; returns the new
@@ -372,23 +339,75 @@ impl RigidBody {
         substeps: u32,
         anchors: &mut StageAnchors,
     ) -> (RigidBodyState, V3, V3) {
-        let mut x = Self::pack(s);
+        let mut x = Stage {
+            s: *s,
+            dth: V3::zeros(),
+            dv: V3::zeros(),
+        };
         let h = dt / f64::from(substeps.max(1));
         let mut a = (!self.libm_every_stage).then_some(anchors);
         for _ in 0..substeps.max(1) {
-            let k1 = self.f(&x, u, a.as_deref_mut());
-            let k2 = self.f(&(x + k1 * (0.5 * h)), u, a.as_deref_mut());
-            let k3 = self.f(&(x + k2 * (0.5 * h)), u, a.as_deref_mut());
-            let k4 = self.f(&(x + k3 * h), u, a.as_deref_mut());
-            x += (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
+            // Classical RK4 on the struct: each stage state is x + k·c, formed
+            // field by field (the increments do not feed back, so only their
+            // final combination is formed).
+            let k1 = self.f(&x.s, u, a.as_deref_mut());
+            let k2 = self.f(&x.s.advanced(&k1.s, 0.5 * h), u, a.as_deref_mut());
+            let k3 = self.f(&x.s.advanced(&k2.s, 0.5 * h), u, a.as_deref_mut());
+            let k4 = self.f(&x.s.advanced(&k3.s, h), u, a.as_deref_mut());
+            x.add_rk4(&k1, &k2, &k3, &k4, h / 6.0);
             // Keep the quaternion on the unit sphere (the RK4 drift is O(h⁵)).
-            let qn = x.fixed_rows::<4>(Q).norm();
-            x.fixed_rows_mut::<4>(Q).scale_mut(1.0 / qn);
+            let qn = x.s.q_nb.norm();
+            x.s.q_nb.scale_mut(1.0 / qn);
         }
-        (
-            Self::unpack(&x),
-            x.fixed_rows::<3>(DTH).into_owned(),
-            x.fixed_rows::<3>(DV).into_owned(),
-        )
+        (x.s, x.dth, x.dv)
+    }
+}
+
+/// The RK4 state: the rigid-body state and the IMU increments (Δθ_b, Δv_b)
+/// integrated alongside it (or the derivative of both).
+#[derive(Clone, Copy, Debug)]
+struct Stage {
+    s: RigidBodyState,
+    dth: V3,
+    dv: V3,
+}
+
+impl Stage {
+    /// x += (k1 + 2(k2 + k3) + k4)·h6, component by component in the order
+    /// ((k1 + (k2 + k3)·2) + k4)·h6.
+    #[inline(always)]
+    fn add_rk4(&mut self, k1: &Stage, k2: &Stage, k3: &Stage, k4: &Stage, h6: f64) {
+        let c = |a: f64, b: f64, c: f64, d: f64| (a + (b + c) * 2.0 + d) * h6;
+        let c3 = |a: &V3, b: &V3, c: &V3, d: &V3| (a + (b + c) * 2.0 + d) * h6;
+        let (s1, s2, s3, s4) = (&k1.s, &k2.s, &k3.s, &k4.s);
+        let x = &mut self.s;
+        x.lat += c(s1.lat, s2.lat, s3.lat, s4.lat);
+        x.lon += c(s1.lon, s2.lon, s3.lon, s4.lon);
+        x.alt_m += c(s1.alt_m, s2.alt_m, s3.alt_m, s4.alt_m);
+        x.v_n += c3(&s1.v_n, &s2.v_n, &s3.v_n, &s4.v_n);
+        x.q_nb += (s1.q_nb + (s2.q_nb + s3.q_nb) * 2.0 + s4.q_nb) * h6;
+        x.omega_ib_b += c3(
+            &s1.omega_ib_b,
+            &s2.omega_ib_b,
+            &s3.omega_ib_b,
+            &s4.omega_ib_b,
+        );
+        self.dth += c3(&k1.dth, &k2.dth, &k3.dth, &k4.dth);
+        self.dv += c3(&k1.dv, &k2.dv, &k3.dv, &k4.dv);
+    }
+}
+
+impl RigidBodyState {
+    /// The RK4 stage state s + ds·c.
+    #[inline(always)]
+    fn advanced(&self, ds: &RigidBodyState, c: f64) -> RigidBodyState {
+        RigidBodyState {
+            lat: self.lat + ds.lat * c,
+            lon: self.lon + ds.lon * c,
+            alt_m: self.alt_m + ds.alt_m * c,
+            v_n: self.v_n + ds.v_n * c,
+            q_nb: self.q_nb + ds.q_nb * c,
+            omega_ib_b: self.omega_ib_b + ds.omega_ib_b * c,
+        }
     }
 }
