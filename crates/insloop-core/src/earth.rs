@@ -227,21 +227,48 @@ impl Earth {
 
     #[inline]
     pub fn gravity_sin(&self, sin_lat: f64, h_m: f64) -> f64 {
+        self.gravity_at_sin(sin_lat).at(h_m)
+    }
+
+    /// Normal gravity's latitude-dependent factors at sin φ, for g at any
+    /// height there ([`GravityAt::at`]; the same bits as [`Earth::gravity_sin`]).
+    #[inline]
+    pub fn gravity_at_sin(&self, sin_lat: f64) -> GravityAt {
         let s2 = sin_lat * sin_lat;
         match self.gravity {
             GravityModel::Helmert => {
                 // sin²2φ = 4 sin²φ cos²φ
                 let sin2_2lat = 4.0 * s2 * (1.0 - s2);
-                9.780_30 * (1.0 + 0.005_302 * s2 - 0.000_007 * sin2_2lat) - 3.086e-6 * h_m
+                GravityAt::Helmert {
+                    g_lat: 9.780_30 * (1.0 + 0.005_302 * s2 - 0.000_007 * sin2_2lat),
+                }
             }
             GravityModel::Somigliana => {
-                let g0 =
-                    self.gamma_e * (1.0 + self.k_somigliana * s2) / (1.0 - self.e2 * s2).sqrt();
                 let a = self.a_m;
-                g0 * (1.0 - 2.0 / a * (1.0 + self.f + self.m_somigliana - 2.0 * self.f * s2) * h_m
-                    + 3.0 * h_m * h_m / (a * a))
+                GravityAt::Somigliana {
+                    g0: self.gamma_e * (1.0 + self.k_somigliana * s2) / (1.0 - self.e2 * s2).sqrt(),
+                    k1: 2.0 / a * (1.0 + self.f + self.m_somigliana - 2.0 * self.f * s2),
+                    a,
+                }
             }
-            GravityModel::Constant(g) => g,
+            GravityModel::Constant(g) => GravityAt::Constant(g),
+        }
+    }
+
+    /// The latitude-dependent quantities at (sin φ, cos φ): radii, Earth
+    /// rate, gravity's latitude factors — for the radii plus height, the
+    /// transport rate and g at any height and velocity there.
+    #[inline]
+    pub fn at_lat_sin_cos(&self, sin_lat: f64, cos_lat: f64) -> EarthAtLat {
+        let (rho1, rho2) = self.radii_sin(sin_lat);
+        EarthAtLat {
+            sin_lat,
+            cos_lat,
+            sec_lat: 1.0 / cos_lat,
+            rho1,
+            rho2,
+            w_ie: Vector3::new(0.0, self.omega_ie * cos_lat, self.omega_ie * sin_lat),
+            gravity: self.gravity_at_sin(sin_lat),
         }
     }
 
@@ -320,6 +347,51 @@ pub struct NavRatesAt {
     pub lon_dot: f64,
     pub rho1: f64,
     pub rho2: f64,
+}
+
+/// Normal gravity at one latitude as a function of height (from
+/// [`Earth::gravity_at_sin`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GravityAt {
+    /// g = g_lat − 3.086e-6 s⁻² · h (Helmert with the free-air term).
+    Helmert {
+        g_lat: f64,
+    },
+    /// g = g0 (1 − k1 h + 3h²/a²) (Somigliana, NIMA TR8350.2 eq. 4-3).
+    Somigliana {
+        g0: f64,
+        k1: f64,
+        a: f64,
+    },
+    Constant(f64),
+}
+
+impl GravityAt {
+    /// g at height `h_m`, m/s².
+    #[inline]
+    pub fn at(&self, h_m: f64) -> f64 {
+        match *self {
+            Self::Helmert { g_lat } => g_lat - 3.086e-6 * h_m,
+            Self::Somigliana { g0, k1, a } => g0 * (1.0 - k1 * h_m + 3.0 * h_m * h_m / (a * a)),
+            Self::Constant(g) => g,
+        }
+    }
+}
+
+/// The latitude-dependent Earth quantities at one latitude
+/// ([`Earth::at_lat_sin_cos`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EarthAtLat {
+    pub sin_lat: f64,
+    pub cos_lat: f64,
+    /// 1/cos φ.
+    pub sec_lat: f64,
+    /// Meridian and prime-vertical radii of curvature, m.
+    pub rho1: f64,
+    pub rho2: f64,
+    /// Earth rate ω_ie^n = (0, u cos φ, u sin φ), rad/s.
+    pub w_ie: Vector3<f64>,
+    pub gravity: GravityAt,
 }
 
 impl Default for Earth {

@@ -1,11 +1,13 @@
-//! Fidelity of the derivative's transcendentals (near.rs): the RK4
-//! stages take sin/cos of the latitude, α, β and the stall blend's e^{Mα} from
-//! anchors (a libm value plus an angle-addition series, the anchor carried
-//! from step to step) instead of calling libm. Over a 1 h flight in moderate
-//! turbulence the SINS closure (ideal increments from the truth) and the
-//! Schuler response to an initial velocity error must change by less than
-//! 1 % of their own size against the all-libm reference path
-//! (`RigidBody::libm_every_stage`).
+//! Fidelity of the derivative's shortcuts: the RK4 stages take sin/cos of
+//! the latitude, α, β and the stall blend's e^{Mα} from anchors (near.rs: a
+//! libm value plus an angle-addition series, the anchor carried from step to
+//! step) instead of calling libm, and the latitude's Earth quantities (sin/cos
+//! φ, radii, Earth rate, gravity's latitude factors) once a step at its start
+//! instead of at every stage. Over a 1 h flight in moderate turbulence the
+//! SINS closure (ideal increments from the truth) and the Schuler response to
+//! an initial velocity error must change by less than 1 % of their own size
+//! against the reference path (`RigidBody::libm_every_stage`,
+//! `RigidBody::earth_every_stage`).
 
 use insloop_core::control::Waypoint;
 use insloop_core::environment::Severity;
@@ -43,10 +45,11 @@ struct Flown {
     lat: Vec<f64>,
 }
 
-fn fly(libm_every_stage: bool, seconds: usize) -> Flown {
+fn fly(libm_every_stage: bool, earth_every_stage: bool, seconds: usize) -> Flown {
     let cfg = config();
     let mut f = Flight::new(&cfg, 7, 0).unwrap();
     f.aircraft.body.libm_every_stage = libm_every_stage;
+    f.aircraft.body.earth_every_stage = earth_every_stage;
     let earth = f.earth;
     let t0 = f.truth_nav(25.0).nav;
     let mut closure = Ins::new(earth, t0, Algorithm::Increments, VerticalChannel::Inertial);
@@ -76,17 +79,15 @@ fn fly(libm_every_stage: bool, seconds: usize) -> Flown {
     out
 }
 
-#[test]
-fn val_stage_series_keep_closure_and_schuler_within_1_percent() {
-    let seconds = 3600;
-    let exact = fly(true, seconds);
-    let fast = fly(false, seconds);
+/// `fast` against `exact`: the paths differ, their closure errors and
+/// Schuler responses agree to 1 % of their size.
+fn assert_within_1pc(what: &str, exact: &Flown, fast: &Flown) {
     // The two paths are different computations …
-    assert!(exact.lat != fast.lat, "the switch changed nothing");
+    assert!(exact.lat != fast.lat, "{what}: the switch changed nothing");
     // … whose closure errors agree to 1 % of their size.
     let d_closure = (fast.closure_m - exact.closure_m).abs();
     eprintln!(
-        "closure: libm {:.6e} m, series {:.6e} m, difference {d_closure:.3e} m",
+        "{what}: closure: reference {:.6e} m, fast {:.6e} m, difference {d_closure:.3e} m",
         exact.closure_m, fast.closure_m
     );
     assert!(
@@ -94,7 +95,7 @@ fn val_stage_series_keep_closure_and_schuler_within_1_percent() {
         "{}",
         exact.closure_m
     );
-    assert!(d_closure < 0.01 * exact.closure_m, "{d_closure} m");
+    assert!(d_closure < 0.01 * exact.closure_m, "{what}: {d_closure} m");
     // Schuler: δv/ω_s peak north error (ω_s = √(g/R), period 84.4 min);
     // the two paths agree to 1 % of the peak at every second.
     let peak = exact
@@ -109,8 +110,26 @@ fn val_stage_series_keep_closure_and_schuler_within_1_percent() {
         .zip(&fast.schuler_north_m)
         .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
     eprintln!(
-        "Schuler: peak {peak:.3} m (δv/ω_s = {analytic:.3} m), largest difference {d_schuler:.3e} m"
+        "{what}: Schuler: peak {peak:.3} m (δv/ω_s = {analytic:.3} m), largest difference {d_schuler:.3e} m"
     );
     assert!((peak / analytic - 1.0).abs() < 0.2, "{peak} vs {analytic}");
-    assert!(d_schuler < 0.01 * peak, "{d_schuler} m");
+    assert!(d_schuler < 0.01 * peak, "{what}: {d_schuler} m");
+}
+
+#[test]
+fn val_stage_shortcuts_keep_closure_and_schuler_within_1_percent() {
+    let seconds = 3600;
+    // Everything at every stage by libm vs the shipped path.
+    let exact = fly(true, true, seconds);
+    let fast = fly(false, false, seconds);
+    assert_within_1pc("all shortcuts", &exact, &fast);
+}
+
+#[test]
+fn val_earth_held_over_the_step_keeps_closure_and_schuler_within_1_percent() {
+    let seconds = 3600;
+    // The Earth quantities alone (anchors on in both).
+    let exact = fly(false, true, seconds);
+    let fast = fly(false, false, seconds);
+    assert_within_1pc("Earth held", &exact, &fast);
 }

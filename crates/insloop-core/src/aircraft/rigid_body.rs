@@ -22,7 +22,7 @@ use super::aerodynamics::{Aerodynamics, AirData, Controls};
 use super::airframe::Airframe;
 use super::propulsion::{PropOutput, Propeller};
 use crate::attitude::{orthonormalise, M3, V3};
-use crate::earth::Earth;
+use crate::earth::{Earth, EarthAtLat};
 use crate::near;
 use nalgebra::{UnitQuaternion, Vector4};
 
@@ -170,6 +170,11 @@ pub struct RigidBody {
     /// Every RK4 stage with libm's transcendentals (the reference path of the
     /// fidelity tests); off: from the anchors ([`StageAnchors`]).
     pub libm_every_stage: bool,
+    /// The latitude's Earth quantities (sin/cos φ, radii, Earth rate,
+    /// gravity's latitude factors) at every RK4 stage (the reference path of
+    /// the fidelity tests); off: at the step's start, held over its stages
+    /// (height and velocity terms stay those of each stage).
+    pub earth_every_stage: bool,
     mass: f64,
     j: M3,
     j_inv: M3,
@@ -202,6 +207,7 @@ impl RigidBody {
             earth,
             lever_arm_b,
             libm_every_stage: false,
+            earth_every_stage: false,
             j,
             j_inv,
         }
@@ -217,35 +223,43 @@ impl RigidBody {
     /// State derivative and auxiliary outputs.
     #[inline]
     pub fn derivative(&self, s: &RigidBodyState, u: &StepInput) -> (RigidBodyState, V3, V3, Aux) {
-        self.eval(s, u, None)
+        let (sl, cl) = s.lat.sin_cos();
+        self.eval(s, u, None, &self.earth.at_lat_sin_cos(sl, cl))
+    }
+
+    /// The Earth quantities at latitude `lat` (sin/cos by libm or the anchor).
+    #[inline(always)]
+    fn earth_at(&self, lat: f64, anchors: Option<&mut StageAnchors>) -> EarthAtLat {
+        let (sl, cl) = match anchors {
+            Some(a) => a.lat.sin_cos(lat),
+            None => lat.sin_cos(),
+        };
+        self.earth.at_lat_sin_cos(sl, cl)
     }
 
     /// The derivative with libm's transcendentals (`anchors` = None) or with
-    /// those formed from the anchors.
+    /// those formed from the anchors, and the latitude's Earth quantities `e`
+    /// (at `s.lat`, or held over a step's stages); the height and velocity
+    /// terms are those of `s`.
     #[inline(always)]
     fn eval(
         &self,
         s: &RigidBodyState,
         u: &StepInput,
         anchors: Option<&mut StageAnchors>,
+        e: &EarthAtLat,
     ) -> (RigidBodyState, V3, V3, Aux) {
         let c_nb = dcm_from_q(&s.q_nb);
         let c_bn = c_nb.transpose();
         let mut anchors = anchors;
-        let (sl, cl) = match anchors.as_deref_mut() {
-            Some(a) => a.lat.sin_cos(s.lat),
-            None => s.lat.sin_cos(),
-        };
-        let (rho1, rho2) = self.earth.radii_sin(sl);
-        let rm = rho1 + s.alt_m;
-        let rn = rho2 + s.alt_m;
-        let u_ie = self.earth.omega_ie;
-        let w_ie = V3::new(0.0, u_ie * cl, u_ie * sl);
+        let rm = e.rho1 + s.alt_m;
+        let rn = e.rho2 + s.alt_m;
+        let w_ie = e.w_ie;
         // φ̇ = v_N/(ρ1 + h), λ̇ = v_E/((ρ2 + h) cos φ); ω_en = (−φ̇, λ̇ cos φ, λ̇ sin φ).
         let lat_dot = s.v_n.y / rm;
         let v_e_rn = s.v_n.x / rn;
-        let lon_dot = v_e_rn / cl;
-        let w_en = V3::new(-lat_dot, v_e_rn, lon_dot * sl);
+        let lon_dot = v_e_rn * e.sec_lat;
+        let w_en = V3::new(-lat_dot, v_e_rn, lon_dot * e.sin_lat);
         let omega_nb_b = s.omega_ib_b - c_bn * (w_ie + w_en);
 
         let v_air_b = c_bn * (s.v_n - u.wind_n);
@@ -266,7 +280,7 @@ impl RigidBody {
         let f_cm_b = (f_aero + V3::new(prop.thrust_n, 0.0, 0.0)) / self.mass;
         let moment_b = m_aero - V3::new(prop.torque_n_m, 0.0, 0.0);
 
-        let g = self.earth.gravity_sin(sl, s.alt_m);
+        let g = e.gravity.at(s.alt_m);
         let a_n = c_nb * f_cm_b - (2.0 * w_ie + w_en).cross(&s.v_n) - V3::new(0.0, 0.0, g);
         let w = s.omega_ib_b;
         let omega_dot_b = self.j_inv * (moment_b - w.cross(&(self.j * w)));
@@ -303,10 +317,27 @@ impl RigidBody {
         (ds, w, f_imu_b, aux)
     }
 
-    /// The RK4 derivative: the state's, and those of the increments (ω_ib^b, f_imu).
+    /// The RK4 derivative: the state's, and those of the increments (ω_ib^b,
+    /// f_imu); the latitude's Earth quantities `held` over the step, or (None)
+    /// at the stage's latitude.
     #[inline(always)]
-    fn f(&self, s: &RigidBodyState, u: &StepInput, anchors: Option<&mut StageAnchors>) -> Stage {
-        let (ds, w, f, _) = self.eval(s, u, anchors);
+    fn f(
+        &self,
+        s: &RigidBodyState,
+        u: &StepInput,
+        anchors: Option<&mut StageAnchors>,
+        held: Option<&EarthAtLat>,
+    ) -> Stage {
+        let mut anchors = anchors;
+        let at_stage;
+        let e = match held {
+            Some(e) => e,
+            None => {
+                at_stage = self.earth_at(s.lat, anchors.as_deref_mut());
+                &at_stage
+            }
+        };
+        let (ds, w, f, _) = self.eval(s, u, anchors, e);
         Stage {
             s: ds,
             dth: w,
@@ -350,10 +381,22 @@ impl RigidBody {
             // Classical RK4 on the struct: each stage state is x + k·c, formed
             // field by field (the increments do not feed back, so only their
             // final combination is formed).
-            let k1 = self.f(&x.s, u, a.as_deref_mut());
-            let k2 = self.f(&x.s.advanced(&k1.s, 0.5 * h), u, a.as_deref_mut());
-            let k3 = self.f(&x.s.advanced(&k2.s, 0.5 * h), u, a.as_deref_mut());
-            let k4 = self.f(&x.s.advanced(&k3.s, h), u, a.as_deref_mut());
+            // The latitude moves by < 1e-7 rad within a step (25 m/s: 4e-8):
+            // one set of its Earth quantities serves all four stages, taken at
+            // the step's mid-time latitude φ0 + ½h v_N/(a + h0). RK4's weights
+            // (1, 2, 2, 1)/6 at t0, t0 + h/2, t0 + h/2, t0 + h average a
+            // latitude linear in time to exactly that, so the hold's error is
+            // second order in the step (a for ρ1 moves the midpoint by < 1 %
+            // of the half step's motion). tests/flight_stages.rs measures it.
+            let held = (!self.earth_every_stage).then(|| {
+                let lat_mid = x.s.lat + 0.5 * h * x.s.v_n.y / (self.earth.a_m + x.s.alt_m);
+                self.earth_at(lat_mid, a.as_deref_mut())
+            });
+            let e = held.as_ref();
+            let k1 = self.f(&x.s, u, a.as_deref_mut(), e);
+            let k2 = self.f(&x.s.advanced(&k1.s, 0.5 * h), u, a.as_deref_mut(), e);
+            let k3 = self.f(&x.s.advanced(&k2.s, 0.5 * h), u, a.as_deref_mut(), e);
+            let k4 = self.f(&x.s.advanced(&k3.s, h), u, a.as_deref_mut(), e);
             x.add_rk4(&k1, &k2, &k3, &k4, h / 6.0);
             // Keep the quaternion on the unit sphere (the RK4 drift is O(h⁵)).
             let qn = x.s.q_nb.norm();
