@@ -100,6 +100,19 @@ pub fn dcm_from_q(q: &Vector4<f64>) -> M3 {
     )
 }
 
+/// m·v for a matrix of the FRD inertia tensor's pattern (and its inverse's):
+/// zero except the diagonal and the (x, z) pair — the products with its zeros
+/// left out (they add ±0 to the same sums as nalgebra's product, in its
+/// order m[(i, 0)] v.x + m[(i, 1)] v.y + m[(i, 2)] v.z).
+#[inline(always)]
+fn xz_symmetric_mul(m: &M3, v: &V3) -> V3 {
+    V3::new(
+        m[(0, 0)] * v.x + m[(0, 2)] * v.z,
+        m[(1, 1)] * v.y,
+        m[(2, 0)] * v.x + m[(2, 2)] * v.z,
+    )
+}
+
 /// Quantities computed alongside the state derivative.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Aux {
@@ -199,6 +212,11 @@ impl RigidBody {
             m.jz_kg_m2,
         );
         let j_inv = j.try_inverse().expect("validated inertia is invertible");
+        // `xz_symmetric_mul` relies on the zeros of J and J⁻¹ (exact: the
+        // cofactors of J's zero entries are products with zeros).
+        for (r, c) in [(0, 1), (1, 0), (1, 2), (2, 1)] {
+            debug_assert!(j[(r, c)] == 0.0 && j_inv[(r, c)] == 0.0);
+        }
         Self {
             prop: Propeller::new(&airframe.propulsion),
             aero: Aerodynamics::new(airframe.clone()),
@@ -283,9 +301,17 @@ impl RigidBody {
         let g = e.gravity.at(s.alt_m);
         let a_n = c_nb * f_cm_b - (2.0 * w_ie + w_en).cross(&s.v_n) - V3::new(0.0, 0.0, g);
         let w = s.omega_ib_b;
-        let omega_dot_b = self.j_inv * (moment_b - w.cross(&(self.j * w)));
+        let omega_dot_b = xz_symmetric_mul(
+            &self.j_inv,
+            &(moment_b - w.cross(&xz_symmetric_mul(&self.j, &w))),
+        );
         let r = self.lever_arm_b;
-        let f_imu_b = f_cm_b + omega_dot_b.cross(&r) + w.cross(&w.cross(&r));
+        // An IMU at the centre of mass (the default) reads f_cm_b itself.
+        let f_imu_b = if r == V3::zeros() {
+            f_cm_b
+        } else {
+            f_cm_b + omega_dot_b.cross(&r) + w.cross(&w.cross(&r))
+        };
 
         let q = &s.q_nb;
         let o = omega_nb_b;
