@@ -207,7 +207,9 @@ fn induced_drag_factor(af: &Airframe) -> f64 {
     1.0 / (std::f64::consts::PI * g.oswald * ar)
 }
 
-#[inline]
+// Inlined into the RK4 stage: a call would pass eight arguments through
+// memory four times a step.
+#[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn forces_moments_k(
     af: &Airframe,
