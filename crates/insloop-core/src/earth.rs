@@ -463,6 +463,42 @@ mod tests {
     }
 
     #[test]
+    fn gravity_at_one_latitude_is_gravity_sin_bit_for_bit() {
+        // The factored form (held over a step's RK4 stages) against the
+        // formulas of the module doc written out.
+        for earth in [Earth::krasovsky(), Earth::wgs84()] {
+            for i in 0..=90 {
+                let s = (f64::from(i) * 0.017).sin();
+                let at = earth.gravity_at_sin(s);
+                for h in [-300.0, 0.0, 123.4, 1000.0, 9000.0] {
+                    let s2 = s * s;
+                    let direct = match earth.gravity {
+                        GravityModel::Helmert => {
+                            9.780_30 * (1.0 + 0.005_302 * s2 - 0.000_007 * (4.0 * s2 * (1.0 - s2)))
+                                - 3.086e-6 * h
+                        }
+                        GravityModel::Somigliana => {
+                            let (ge, _, k, m) = earth.somigliana();
+                            let (a, f) = (earth.a_m, earth.f);
+                            let g0 = ge * (1.0 + k * s2) / (1.0 - earth.e2 * s2).sqrt();
+                            g0 * (1.0 - 2.0 / a * (1.0 + f + m - 2.0 * f * s2) * h
+                                + 3.0 * h * h / (a * a))
+                        }
+                        GravityModel::Constant(g) => g,
+                    };
+                    assert_eq!(
+                        at.at(h).to_bits(),
+                        direct.to_bits(),
+                        "{:?} s {s} h {h}",
+                        earth.kind
+                    );
+                    assert_eq!(earth.gravity_sin(s, h).to_bits(), direct.to_bits());
+                }
+            }
+        }
+    }
+
+    #[test]
     fn wrap() {
         assert!((wrap_pi(3.0 * std::f64::consts::PI) - std::f64::consts::PI).abs() < 1e-12);
         assert!((wrap_pi(-0.5) + 0.5).abs() < 1e-15);

@@ -152,29 +152,33 @@ impl Aerodynamics {
     #[inline]
     pub fn forces_moments(&self, rho: f64, air: &AirData, rates_b: &V3, u: &Controls) -> (V3, V3) {
         let e = (self.airframe.longitudinal.stall_blend_m * air.alpha).exp();
-        forces_moments_k(&self.airframe, self.k0, self.k_ind, e, rho, air, rates_b, u)
+        self.forces_moments_held(&self.held(rho, u), air, e, rates_b)
     }
 
-    /// [`Aerodynamics::forces_moments`] with the stall blend's e^{Mα}
-    /// (M = `stall_blend_m`) given, for a caller that has it already.
+    /// The terms fixed while the density `rho` and the controls `u` are held.
     #[inline]
-    pub fn forces_moments_e(
+    pub fn held(&self, rho: f64, u: &Controls) -> AeroHeld {
+        AeroHeld::new(&self.airframe, rho, u)
+    }
+
+    /// [`Aerodynamics::forces_moments`] with the held terms and the stall
+    /// blend's e^{Mα} (M = `stall_blend_m`) given, for a caller that has them.
+    #[inline(always)]
+    pub fn forces_moments_held(
         &self,
-        rho: f64,
+        held: &AeroHeld,
         air: &AirData,
         e_m_alpha: f64,
         rates_b: &V3,
-        u: &Controls,
     ) -> (V3, V3) {
         forces_moments_k(
             &self.airframe,
             self.k0,
             self.k_ind,
             e_m_alpha,
-            rho,
+            held,
             air,
             rates_b,
-            u,
         )
     }
 
@@ -197,7 +201,46 @@ pub fn forces_moments(
     let lo = &af.longitudinal;
     let k0 = (lo.stall_blend_m * lo.stall_alpha0_rad).exp();
     let e = (lo.stall_blend_m * air.alpha).exp();
-    forces_moments_k(af, k0, induced_drag_factor(af), e, rho, air, rates_b, u)
+    let held = AeroHeld::new(af, rho, u);
+    forces_moments_k(af, k0, induced_drag_factor(af), e, &held, air, rates_b)
+}
+
+/// The terms of the model that stay fixed while the density and the controls
+/// are held (over one step of the flight): ½ρS, and of each coefficient
+/// (B&M eqs. 4.12–4.16) its constant and control parts, summed once.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AeroHeld {
+    /// ½ρS: q̄S = half_rho_s·Va².
+    half_rho_s: f64,
+    /// C_Lδe δe.
+    c_l: f64,
+    /// C_Dp + C_Dδe δe.
+    c_d: f64,
+    /// C_Y0 + C_Yδa δa + C_Yδr δr.
+    c_y: f64,
+    /// C_ℓ0 + C_ℓδa δa + C_ℓδr δr.
+    c_ell: f64,
+    /// C_m0 + C_mδe δe.
+    c_m: f64,
+    /// C_n0 + C_nδa δa + C_nδr δr.
+    c_n: f64,
+}
+
+impl AeroHeld {
+    #[inline]
+    pub fn new(af: &Airframe, rho: f64, u: &Controls) -> Self {
+        let lo = &af.longitudinal;
+        let la = &af.lateral;
+        Self {
+            half_rho_s: 0.5 * rho * af.geometry.wing_area_m2,
+            c_l: lo.c_l_delta_e * u.elevator,
+            c_d: lo.c_d_p + lo.c_d_delta_e * u.elevator,
+            c_y: la.c_y_0 + la.c_y_delta_a * u.aileron + la.c_y_delta_r * u.rudder,
+            c_ell: la.c_ell_0 + la.c_ell_delta_a * u.aileron + la.c_ell_delta_r * u.rudder,
+            c_m: lo.c_m_0 + lo.c_m_delta_e * u.elevator,
+            c_n: la.c_n_0 + la.c_n_delta_a * u.aileron + la.c_n_delta_r * u.rudder,
+        }
+    }
 }
 
 /// 1/(π e AR), AR = b²/S (B&M eq. 4.11).
@@ -216,13 +259,12 @@ fn forces_moments_k(
     k0: f64,
     k_ind: f64,
     e_m_alpha: f64,
-    rho: f64,
+    held: &AeroHeld,
     air: &AirData,
     rates_b: &V3,
-    u: &Controls,
 ) -> (V3, V3) {
     let va = air.va.max(0.1); // the non-dimensional rates need Va > 0
-    let qbar_s = 0.5 * rho * air.va * air.va * af.geometry.wing_area_m2;
+    let qbar_s = held.half_rho_s * air.va * air.va;
     let b = af.geometry.wingspan_m;
     let c = af.geometry.chord_m;
     let lo = &af.longitudinal;
@@ -236,42 +278,18 @@ fn forces_moments_k(
     let alpha = air.alpha;
     let beta = air.beta;
     let (sa, ca) = (air.sin_alpha, air.cos_alpha);
-    let lift = qbar_s
-        * (lift_coefficient_e(af, alpha, sa, ca, e_m_alpha, k0)
-            + lo.c_l_q * qn
-            + lo.c_l_delta_e * u.elevator);
+    // The control and constant parts of each coefficient come from `held`.
+    let lift =
+        qbar_s * (lift_coefficient_e(af, alpha, sa, ca, e_m_alpha, k0) + lo.c_l_q * qn + held.c_l);
     // The drag polar (`drag_coefficient`) with 1/(π e AR) precomputed.
     let cl_lin = lo.c_l_0 + lo.c_l_alpha * alpha;
-    let cd = lo.c_d_p + cl_lin * cl_lin * k_ind;
-    let drag = qbar_s * (cd + lo.c_d_q * qn + lo.c_d_delta_e * u.elevator);
+    let drag = qbar_s * (held.c_d + cl_lin * cl_lin * k_ind + lo.c_d_q * qn);
     let fx = -drag * ca + lift * sa;
     let fz = -drag * sa - lift * ca;
-    let fy = qbar_s
-        * (la.c_y_0
-            + la.c_y_beta * beta
-            + la.c_y_p * pn
-            + la.c_y_r * rn
-            + la.c_y_delta_a * u.aileron
-            + la.c_y_delta_r * u.rudder);
-    let l = qbar_s
-        * b
-        * (la.c_ell_0
-            + la.c_ell_beta * beta
-            + la.c_ell_p * pn
-            + la.c_ell_r * rn
-            + la.c_ell_delta_a * u.aileron
-            + la.c_ell_delta_r * u.rudder);
-    let m = qbar_s
-        * c
-        * (lo.c_m_0 + lo.c_m_alpha * alpha + lo.c_m_q * qn + lo.c_m_delta_e * u.elevator);
-    let n = qbar_s
-        * b
-        * (la.c_n_0
-            + la.c_n_beta * beta
-            + la.c_n_p * pn
-            + la.c_n_r * rn
-            + la.c_n_delta_a * u.aileron
-            + la.c_n_delta_r * u.rudder);
+    let fy = qbar_s * (held.c_y + la.c_y_beta * beta + la.c_y_p * pn + la.c_y_r * rn);
+    let l = qbar_s * b * (held.c_ell + la.c_ell_beta * beta + la.c_ell_p * pn + la.c_ell_r * rn);
+    let m = qbar_s * c * (held.c_m + lo.c_m_alpha * alpha + lo.c_m_q * qn);
+    let n = qbar_s * b * (held.c_n + la.c_n_beta * beta + la.c_n_p * pn + la.c_n_r * rn);
     (V3::new(fx, fy, fz), V3::new(l, m, n))
 }
 
@@ -298,6 +316,80 @@ mod tests {
             let direct = (1.0 + e1 + e2) / ((1.0 + e1) * (1.0 + e2));
             assert!((stall_sigma(a, m, a0) - direct).abs() <= 1e-12 * direct.max(1e-300) + 1e-300);
         }
+    }
+
+    #[test]
+    fn held_control_terms_give_the_textbook_forces_and_moments() {
+        // B&M eqs. 4.9–4.19 summed in the book's order, every term per call.
+        let af = Airframe::aerosonde();
+        let (g, lo, la) = (&af.geometry, &af.longitudinal, &af.lateral);
+        let aero = Aerodynamics::new(af.clone());
+        let mut worst = 0f64;
+        for k in 0..200 {
+            let x = f64::from(k);
+            let v = V3::new(
+                24.0 + (0.3 * x).sin(),
+                2.0 * (0.7 * x).cos(),
+                1.5 * (0.2 * x).sin(),
+            );
+            let air = AirData::from_body(&v);
+            let rates = V3::new(
+                0.3 * (0.5 * x).sin(),
+                0.2 * (0.9 * x).cos(),
+                0.1 * (1.3 * x).sin(),
+            );
+            let u = Controls {
+                elevator: -0.1 + 0.001 * x,
+                aileron: 0.05 * (0.4 * x).sin(),
+                rudder: 0.03 * (0.6 * x).cos(),
+                throttle: 0.6,
+            };
+            let rho = 1.0 + 0.001 * x;
+            let (f, m) = aero.forces_moments(rho, &air, &rates, &u);
+            let (va, a, b) = (air.va, air.alpha, air.beta);
+            let q_s = 0.5 * rho * va * va * g.wing_area_m2;
+            let (pn, qn, rn) = (
+                g.wingspan_m * rates.x / (2.0 * va),
+                g.chord_m * rates.y / (2.0 * va),
+                g.wingspan_m * rates.z / (2.0 * va),
+            );
+            let cl = lift_coefficient(&af, a) + lo.c_l_q * qn + lo.c_l_delta_e * u.elevator;
+            let cd = drag_coefficient(&af, a) + lo.c_d_q * qn + lo.c_d_delta_e * u.elevator;
+            let (lift, drag) = (q_s * cl, q_s * cd);
+            let want_f = V3::new(
+                -drag * a.cos() + lift * a.sin(),
+                q_s * (la.c_y_0
+                    + la.c_y_beta * b
+                    + la.c_y_p * pn
+                    + la.c_y_r * rn
+                    + la.c_y_delta_a * u.aileron
+                    + la.c_y_delta_r * u.rudder),
+                -drag * a.sin() - lift * a.cos(),
+            );
+            let want_m = V3::new(
+                q_s * g.wingspan_m
+                    * (la.c_ell_0
+                        + la.c_ell_beta * b
+                        + la.c_ell_p * pn
+                        + la.c_ell_r * rn
+                        + la.c_ell_delta_a * u.aileron
+                        + la.c_ell_delta_r * u.rudder),
+                q_s * g.chord_m
+                    * (lo.c_m_0 + lo.c_m_alpha * a + lo.c_m_q * qn + lo.c_m_delta_e * u.elevator),
+                q_s * g.wingspan_m
+                    * (la.c_n_0
+                        + la.c_n_beta * b
+                        + la.c_n_p * pn
+                        + la.c_n_r * rn
+                        + la.c_n_delta_a * u.aileron
+                        + la.c_n_delta_r * u.rudder),
+            );
+            // Relative to the force/moment scale (a component can pass zero).
+            worst = worst
+                .max((f - want_f).norm() / want_f.norm())
+                .max((m - want_m).norm() / want_m.norm());
+        }
+        assert!(worst < 1e-12, "{worst:e}");
     }
 
     #[test]

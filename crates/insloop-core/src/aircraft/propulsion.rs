@@ -73,12 +73,32 @@ impl Propeller {
     /// Steady thrust and torque at density `rho`, airspeed `va`, throttle δ_t ∈ [0, 1].
     #[inline]
     pub fn eval(&self, rho: f64, va: f64, throttle: f64) -> PropOutput {
-        let v_in = self.v_max * throttle;
+        self.eval_held(&self.held(rho, throttle), va)
+    }
+
+    /// The quadratic's terms at density `rho` and throttle δ_t that do not
+    /// depend on the airspeed (fixed over one step of the flight).
+    #[inline]
+    pub fn held(&self, rho: f64, throttle: f64) -> PropHeld {
         let a = rho * self.a_rho;
-        let b = rho * self.b_rho * va + self.b0;
-        let c = rho * self.c_rho * va * va - self.c_v * v_in + self.c0;
-        let disc = (b * b - 4.0 * a * c).max(0.0);
-        let omega = ((-b + disc.sqrt()) / (2.0 * a)).max(0.0);
+        PropHeld {
+            four_a: 4.0 * a,
+            inv_2a: 1.0 / (2.0 * a),
+            b_va: rho * self.b_rho,
+            c_va2: rho * self.c_rho,
+            c_u: self.c0 - self.c_v * (self.v_max * throttle),
+            t_k: rho * self.t_k,
+            q_k: rho * self.q_k,
+        }
+    }
+
+    /// [`Propeller::eval`] from the held terms at airspeed `va`.
+    #[inline(always)]
+    pub fn eval_held(&self, h: &PropHeld, va: f64) -> PropOutput {
+        let b = h.b_va * va + self.b0;
+        let c = h.c_va2 * va * va + h.c_u;
+        let disc = (b * b - h.four_a * c).max(0.0);
+        let omega = ((disc.sqrt() - b) * h.inv_2a).max(0.0);
         if omega <= 1e-9 {
             return PropOutput {
                 thrust_n: 0.0,
@@ -86,14 +106,87 @@ impl Propeller {
                 omega_rad_s: 0.0,
             };
         }
-        let j = self.j_va * va / omega;
-        let ct = self.c_t[0] + j * (self.c_t[1] + j * self.c_t[2]);
-        let cq = self.c_q[0] + j * (self.c_q[1] + j * self.c_q[2]);
-        let rw2 = rho * omega * omega;
+        // With J = j_va Va/Ω: ρΩ²(c0 + c1 J + c2 J²) = ρ(c0 Ω² + c1 ΩJΩ + c2 (JΩ)²),
+        // JΩ = j_va Va — no division by Ω.
+        let jo = self.j_va * va;
+        let ct = omega * (self.c_t[0] * omega + self.c_t[1] * jo) + self.c_t[2] * jo * jo;
+        let cq = omega * (self.c_q[0] * omega + self.c_q[1] * jo) + self.c_q[2] * jo * jo;
         PropOutput {
-            thrust_n: rw2 * self.t_k * ct,
-            torque_n_m: rw2 * self.q_k * cq,
+            thrust_n: h.t_k * ct,
+            torque_n_m: h.q_k * cq,
             omega_rad_s: omega,
         }
+    }
+}
+
+/// The propeller's terms at one density and throttle ([`Propeller::held`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PropHeld {
+    /// 4a, a = ρ D⁵C_Q0/(2π)².
+    four_a: f64,
+    /// 1/(2a).
+    inv_2a: f64,
+    /// ρ D⁴C_Q1/(2π): b = b_va·Va + K_Q²/R.
+    b_va: f64,
+    /// ρ D³C_Q2: c = c_va2·Va² + c_u.
+    c_va2: f64,
+    /// K_Q i0 − K_Q V_in/R.
+    c_u: f64,
+    /// ρ D⁴/(2π)², ρ D⁵/(2π)²: T = t_k Ω² C_T, Q = q_k Ω² C_Q.
+    t_k: f64,
+    q_k: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::aircraft::Airframe;
+
+    /// B&M supplement eqs. 4.19–4.21 written out as printed: Ω from the
+    /// quadratic by the textbook root, then J, C_T(J), C_Q(J).
+    fn textbook(p: &Propulsion, rho: f64, va: f64, throttle: f64) -> (f64, f64, f64) {
+        use std::f64::consts::PI;
+        let kq = 60.0 / (2.0 * PI * p.motor_kv_rpm_per_v);
+        let d = p.prop_diameter_m;
+        let v_in = p.max_voltage_v * throttle;
+        let a = rho * d.powi(5) * p.c_q0 / (2.0 * PI).powi(2);
+        let b = rho * d.powi(4) * p.c_q1 * va / (2.0 * PI) + kq * kq / p.motor_resistance_ohm;
+        let c = rho * d.powi(3) * p.c_q2 * va * va - kq * v_in / p.motor_resistance_ohm
+            + kq * p.no_load_current_a;
+        let omega = (-b + (b * b - 4.0 * a * c).sqrt()) / (2.0 * a);
+        let j = 2.0 * PI * va / (omega * d);
+        let ct = p.c_t0 + p.c_t1 * j + p.c_t2 * j * j;
+        let cq = p.c_q0 + p.c_q1 * j + p.c_q2 * j * j;
+        let n2 = (omega / (2.0 * PI)).powi(2);
+        (rho * n2 * d.powi(4) * ct, rho * n2 * d.powi(5) * cq, omega)
+    }
+
+    #[test]
+    fn held_terms_and_no_division_by_omega_give_the_textbook_values() {
+        let p = Airframe::aerosonde().propulsion;
+        let prop = Propeller::new(&p);
+        let (mut worst, mut compared) = (0f64, 0);
+        for rho in [0.9, 1.1, 1.225] {
+            for throttle in [0.3, 0.5, 0.8, 1.0] {
+                let held = prop.held(rho, throttle);
+                for k in 0..=30 {
+                    let va = 10.0 + f64::from(k);
+                    let o = prop.eval_held(&held, va);
+                    let (t, q, w) = textbook(&p, rho, va, throttle);
+                    assert_eq!(o, prop.eval(rho, va, throttle));
+                    if w <= 0.0 || t.abs() < 1.0 {
+                        continue; // windmilling: compare only where the motor drives
+                    }
+                    compared += 1;
+                    let rel = |x: f64, y: f64| ((x - y) / y).abs();
+                    worst = worst
+                        .max(rel(o.thrust_n, t))
+                        .max(rel(o.torque_n_m, q))
+                        .max(rel(o.omega_rad_s, w));
+                }
+            }
+        }
+        // Rounding only (the two forms differ in their order of operations).
+        assert!(compared > 200 && worst < 1e-12, "{compared} {worst:e}");
     }
 }

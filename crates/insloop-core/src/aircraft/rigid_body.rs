@@ -18,9 +18,9 @@
 //! rigid-body lever-arm relation); the gyro reads ω_ib^b everywhere.
 //! The truth position stays that of the centre of mass.
 
-use super::aerodynamics::{Aerodynamics, AirData, Controls};
+use super::aerodynamics::{AeroHeld, Aerodynamics, AirData, Controls};
 use super::airframe::Airframe;
-use super::propulsion::{PropOutput, Propeller};
+use super::propulsion::{PropHeld, PropOutput, Propeller};
 use crate::attitude::{orthonormalise, M3, V3};
 use crate::earth::{Earth, EarthAtLat};
 use crate::near;
@@ -242,7 +242,18 @@ impl RigidBody {
     #[inline]
     pub fn derivative(&self, s: &RigidBodyState, u: &StepInput) -> (RigidBodyState, V3, V3, Aux) {
         let (sl, cl) = s.lat.sin_cos();
-        self.eval(s, u, None, &self.earth.at_lat_sin_cos(sl, cl))
+        let e = self.earth.at_lat_sin_cos(sl, cl);
+        self.eval(s, u, None, &e, &self.input_terms(u))
+    }
+
+    /// The aerodynamic and propeller terms fixed by the step's density and
+    /// controls.
+    #[inline(always)]
+    fn input_terms(&self, u: &StepInput) -> InputTerms {
+        InputTerms {
+            aero: self.aero.held(u.density_kg_m3, &u.controls),
+            prop: self.prop.held(u.density_kg_m3, u.controls.throttle),
+        }
     }
 
     /// The Earth quantities at latitude `lat` (sin/cos by libm or the anchor).
@@ -266,6 +277,7 @@ impl RigidBody {
         u: &StepInput,
         anchors: Option<&mut StageAnchors>,
         e: &EarthAtLat,
+        held: &InputTerms,
     ) -> (RigidBodyState, V3, V3, Aux) {
         let c_nb = dcm_from_q(&s.q_nb);
         let c_bn = c_nb.transpose();
@@ -291,10 +303,10 @@ impl RigidBody {
             None => m_alpha.exp(),
         };
         let rates_air = omega_nb_b - u.gust_rate_b;
-        let (f_aero, m_aero) =
-            self.aero
-                .forces_moments_e(u.density_kg_m3, &air, e_m_alpha, &rates_air, &u.controls);
-        let prop = self.prop.eval(u.density_kg_m3, air.va, u.controls.throttle);
+        let (f_aero, m_aero) = self
+            .aero
+            .forces_moments_held(&held.aero, &air, e_m_alpha, &rates_air);
+        let prop = self.prop.eval_held(&held.prop, air.va);
         let f_cm_b = (f_aero + V3::new(prop.thrust_n, 0.0, 0.0)) / self.mass;
         let moment_b = m_aero - V3::new(prop.torque_n_m, 0.0, 0.0);
 
@@ -353,6 +365,7 @@ impl RigidBody {
         u: &StepInput,
         anchors: Option<&mut StageAnchors>,
         held: Option<&EarthAtLat>,
+        terms: &InputTerms,
     ) -> Stage {
         let mut anchors = anchors;
         let at_stage;
@@ -363,7 +376,7 @@ impl RigidBody {
                 &at_stage
             }
         };
-        let (ds, w, f, _) = self.eval(s, u, anchors, e);
+        let (ds, w, f, _) = self.eval(s, u, anchors, e, terms);
         Stage {
             s: ds,
             dth: w,
@@ -403,6 +416,7 @@ impl RigidBody {
         };
         let h = dt / f64::from(substeps.max(1));
         let mut a = (!self.libm_every_stage).then_some(anchors);
+        let terms = self.input_terms(u);
         for _ in 0..substeps.max(1) {
             // Classical RK4 on the struct: each stage state is x + k·c, formed
             // field by field (the increments do not feed back, so only their
@@ -419,10 +433,22 @@ impl RigidBody {
                 self.earth_at(lat_mid, a.as_deref_mut())
             });
             let e = held.as_ref();
-            let k1 = self.f(&x.s, u, a.as_deref_mut(), e);
-            let k2 = self.f(&x.s.advanced(&k1.s, 0.5 * h), u, a.as_deref_mut(), e);
-            let k3 = self.f(&x.s.advanced(&k2.s, 0.5 * h), u, a.as_deref_mut(), e);
-            let k4 = self.f(&x.s.advanced(&k3.s, h), u, a.as_deref_mut(), e);
+            let k1 = self.f(&x.s, u, a.as_deref_mut(), e, &terms);
+            let k2 = self.f(
+                &x.s.advanced(&k1.s, 0.5 * h),
+                u,
+                a.as_deref_mut(),
+                e,
+                &terms,
+            );
+            let k3 = self.f(
+                &x.s.advanced(&k2.s, 0.5 * h),
+                u,
+                a.as_deref_mut(),
+                e,
+                &terms,
+            );
+            let k4 = self.f(&x.s.advanced(&k3.s, h), u, a.as_deref_mut(), e, &terms);
             x.add_rk4(&k1, &k2, &k3, &k4, h / 6.0);
             // Keep the quaternion on the unit sphere (the RK4 drift is O(h⁵)).
             let qn = x.s.q_nb.norm();
@@ -430,6 +456,14 @@ impl RigidBody {
         }
         (x.s, x.dth, x.dv)
     }
+}
+
+/// The terms of the derivative fixed by a step's held inputs (density and
+/// controls): those of the aerodynamics and of the propeller.
+#[derive(Clone, Copy, Debug)]
+struct InputTerms {
+    aero: AeroHeld,
+    prop: PropHeld,
 }
 
 /// The RK4 state: the rigid-body state and the IMU increments (Δθ_b, Δv_b)
