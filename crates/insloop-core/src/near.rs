@@ -125,12 +125,18 @@ impl Default for ExpAnchor {
 impl ExpAnchor {
     #[inline]
     pub fn exp(&mut self, x: f64) -> f64 {
+        // A NaN x0 (no anchor, or one whose e0 is 0 or ∞ and so cannot be
+        // scaled) fails the range test.
         let y = x - self.x0;
-        if y.abs() <= EXP_MAX && self.e0.is_finite() && self.e0 != 0.0 {
+        if y.abs() <= EXP_MAX {
             return exp_near(x, self.x0, self.e0);
         }
         let e = x.exp();
-        *self = Self { x0: x, e0: e };
+        let usable = e.is_finite() && e != 0.0;
+        *self = Self {
+            x0: if usable { x } else { f64::NAN },
+            e0: e,
+        };
         e
     }
 }

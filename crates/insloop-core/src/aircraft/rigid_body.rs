@@ -326,14 +326,15 @@ impl RigidBody {
         };
 
         let q = &s.q_nb;
-        let o = omega_nb_b;
-        let q_dot = 0.5
-            * Vector4::new(
-                -q[1] * o.x - q[2] * o.y - q[3] * o.z,
-                q[0] * o.x + q[2] * o.z - q[3] * o.y,
-                q[0] * o.y + q[3] * o.x - q[1] * o.z,
-                q[0] * o.z + q[1] * o.y - q[2] * o.x,
-            );
+        // ½ q ⊗ (0, ω) with the ½ applied to ω: scaling by a power of two is
+        // exact, so the same bits as halving the product.
+        let o = 0.5 * omega_nb_b;
+        let q_dot = Vector4::new(
+            -q[1] * o.x - q[2] * o.y - q[3] * o.z,
+            q[0] * o.x + q[2] * o.z - q[3] * o.y,
+            q[0] * o.y + q[3] * o.x - q[1] * o.z,
+            q[0] * o.z + q[1] * o.y - q[2] * o.x,
+        );
         let ds = RigidBodyState {
             lat: lat_dot,
             lon: lon_dot,
