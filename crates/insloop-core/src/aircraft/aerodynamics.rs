@@ -108,7 +108,7 @@ fn lift_coefficient_sc(af: &Airframe, alpha: f64, sa: f64, ca: f64, k0: f64) -> 
     lift_coefficient_e(af, alpha, sa, ca, e, k0)
 }
 
-/// C_L with e = e^{Mα} given (see [`Aerodynamics::forces_moments_e`]).
+/// C_L with e = e^{Mα} given (see [`Aerodynamics::forces_moments_held`]).
 #[inline]
 fn lift_coefficient_e(af: &Airframe, alpha: f64, sa: f64, ca: f64, e: f64, k0: f64) -> f64 {
     let lo = &af.longitudinal;
