@@ -185,8 +185,8 @@ pub struct RigidBody {
     pub libm_every_stage: bool,
     /// The latitude's Earth quantities (sin/cos φ, radii, Earth rate,
     /// gravity's latitude factors) at every RK4 stage (the reference path of
-    /// the fidelity tests); off: at the step's start, held over its stages
-    /// (height and velocity terms stay those of each stage).
+    /// the fidelity tests); off: once a step at its mid-time latitude, held
+    /// over its stages (height and velocity terms stay those of each stage).
     pub earth_every_stage: bool,
     mass: f64,
     j: M3,
@@ -418,10 +418,10 @@ impl RigidBody {
         let h = dt / f64::from(substeps.max(1));
         let mut a = (!self.libm_every_stage).then_some(anchors);
         let terms = self.input_terms(u);
+        // Classical RK4 on the struct: each stage state is x + k·c, formed
+        // field by field (the increments do not feed back, so only their
+        // final combination is formed).
         for _ in 0..substeps.max(1) {
-            // Classical RK4 on the struct: each stage state is x + k·c, formed
-            // field by field (the increments do not feed back, so only their
-            // final combination is formed).
             // The latitude moves by < 1e-7 rad within a step (25 m/s: 4e-8):
             // one set of its Earth quantities serves all four stages, taken at
             // the step's mid-time latitude φ0 + ½h v_N/(a + h0). RK4's weights
