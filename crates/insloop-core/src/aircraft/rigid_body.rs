@@ -18,25 +18,13 @@
 //! rigid-body lever-arm relation); the gyro reads ω_ib^b everywhere.
 //! The truth position stays that of the centre of mass.
 
-use super::aerodynamics::{Aerodynamics, AirData, Controls};
+use super::aerodynamics::{AeroHeld, Aerodynamics, AirData, Controls};
 use super::airframe::Airframe;
-use super::propulsion::{PropOutput, Propeller};
+use super::propulsion::{PropHeld, PropOutput, Propeller};
 use crate::attitude::{orthonormalise, M3, V3};
-use crate::earth::Earth;
+use crate::earth::{Earth, EarthAtLat};
 use crate::near;
-use nalgebra::{SVector, UnitQuaternion, Vector4};
-
-const N: usize = 19;
-type X = SVector<f64, N>;
-// indices into X
-const LAT: usize = 0;
-const LON: usize = 1;
-const ALT: usize = 2;
-const VN: usize = 3;
-const Q: usize = 6;
-const W: usize = 10;
-const DTH: usize = 13;
-const DV: usize = 16;
+use nalgebra::{UnitQuaternion, Vector4};
 
 /// Inputs held constant over one step.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -112,6 +100,19 @@ pub fn dcm_from_q(q: &Vector4<f64>) -> M3 {
     )
 }
 
+/// m·v for a matrix of the FRD inertia tensor's pattern (and its inverse's):
+/// zero except the diagonal and the (x, z) pair — the products with its zeros
+/// left out (they add ±0 to the same sums as nalgebra's product, in its
+/// order m[(i, 0)] v.x + m[(i, 1)] v.y + m[(i, 2)] v.z).
+#[inline(always)]
+fn xz_symmetric_mul(m: &M3, v: &V3) -> V3 {
+    V3::new(
+        m[(0, 0)] * v.x + m[(0, 2)] * v.z,
+        m[(1, 1)] * v.y,
+        m[(2, 0)] * v.x + m[(2, 2)] * v.z,
+    )
+}
+
 /// Quantities computed alongside the state derivative.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Aux {
@@ -182,6 +183,11 @@ pub struct RigidBody {
     /// Every RK4 stage with libm's transcendentals (the reference path of the
     /// fidelity tests); off: from the anchors ([`StageAnchors`]).
     pub libm_every_stage: bool,
+    /// The latitude's Earth quantities (sin/cos φ, radii, Earth rate,
+    /// gravity's latitude factors) at every RK4 stage (the reference path of
+    /// the fidelity tests); off: once a step at its mid-time latitude, held
+    /// over its stages (height and velocity terms stay those of each stage).
+    pub earth_every_stage: bool,
     mass: f64,
     j: M3,
     j_inv: M3,
@@ -206,6 +212,11 @@ impl RigidBody {
             m.jz_kg_m2,
         );
         let j_inv = j.try_inverse().expect("validated inertia is invertible");
+        // `xz_symmetric_mul` relies on the zeros of J and J⁻¹ (exact: the
+        // cofactors of J's zero entries are products with zeros).
+        for (r, c) in [(0, 1), (1, 0), (1, 2), (2, 1)] {
+            debug_assert!(j[(r, c)] == 0.0 && j_inv[(r, c)] == 0.0);
+        }
         Self {
             prop: Propeller::new(&airframe.propulsion),
             aero: Aerodynamics::new(airframe.clone()),
@@ -214,6 +225,7 @@ impl RigidBody {
             earth,
             lever_arm_b,
             libm_every_stage: false,
+            earth_every_stage: false,
             j,
             j_inv,
         }
@@ -226,60 +238,58 @@ impl RigidBody {
         self.j
     }
 
-    fn pack(s: &RigidBodyState) -> X {
-        let mut x = X::zeros();
-        x[LAT] = s.lat;
-        x[LON] = s.lon;
-        x[ALT] = s.alt_m;
-        x.fixed_rows_mut::<3>(VN).copy_from(&s.v_n);
-        x.fixed_rows_mut::<4>(Q).copy_from(&s.q_nb);
-        x.fixed_rows_mut::<3>(W).copy_from(&s.omega_ib_b);
-        x
-    }
-
-    fn unpack(x: &X) -> RigidBodyState {
-        RigidBodyState {
-            lat: x[LAT],
-            lon: x[LON],
-            alt_m: x[ALT],
-            v_n: x.fixed_rows::<3>(VN).into_owned(),
-            q_nb: x.fixed_rows::<4>(Q).into_owned(),
-            omega_ib_b: x.fixed_rows::<3>(W).into_owned(),
-        }
-    }
-
     /// State derivative and auxiliary outputs.
     #[inline]
     pub fn derivative(&self, s: &RigidBodyState, u: &StepInput) -> (RigidBodyState, V3, V3, Aux) {
-        self.eval(s, u, None)
+        let (sl, cl) = s.lat.sin_cos();
+        let e = self.earth.at_lat_sin_cos(sl, cl);
+        self.eval(s, u, None, &e, &self.input_terms(u))
+    }
+
+    /// The aerodynamic and propeller terms fixed by the step's density and
+    /// controls.
+    #[inline(always)]
+    fn input_terms(&self, u: &StepInput) -> InputTerms {
+        InputTerms {
+            aero: self.aero.held(u.density_kg_m3, &u.controls),
+            prop: self.prop.held(u.density_kg_m3, u.controls.throttle),
+        }
+    }
+
+    /// The Earth quantities at latitude `lat` (sin/cos by libm or the anchor).
+    #[inline(always)]
+    fn earth_at(&self, lat: f64, anchors: Option<&mut StageAnchors>) -> EarthAtLat {
+        let (sl, cl) = match anchors {
+            Some(a) => a.lat.sin_cos(lat),
+            None => lat.sin_cos(),
+        };
+        self.earth.at_lat_sin_cos(sl, cl)
     }
 
     /// The derivative with libm's transcendentals (`anchors` = None) or with
-    /// those formed from the anchors.
+    /// those formed from the anchors, and the latitude's Earth quantities `e`
+    /// (at `s.lat`, or held over a step's stages); the height and velocity
+    /// terms are those of `s`.
     #[inline(always)]
     fn eval(
         &self,
         s: &RigidBodyState,
         u: &StepInput,
         anchors: Option<&mut StageAnchors>,
+        e: &EarthAtLat,
+        held: &InputTerms,
     ) -> (RigidBodyState, V3, V3, Aux) {
         let c_nb = dcm_from_q(&s.q_nb);
         let c_bn = c_nb.transpose();
         let mut anchors = anchors;
-        let (sl, cl) = match anchors.as_deref_mut() {
-            Some(a) => a.lat.sin_cos(s.lat),
-            None => s.lat.sin_cos(),
-        };
-        let (rho1, rho2) = self.earth.radii_sin(sl);
-        let rm = rho1 + s.alt_m;
-        let rn = rho2 + s.alt_m;
-        let u_ie = self.earth.omega_ie;
-        let w_ie = V3::new(0.0, u_ie * cl, u_ie * sl);
+        let rm = e.rho1 + s.alt_m;
+        let rn = e.rho2 + s.alt_m;
+        let w_ie = e.w_ie;
         // φ̇ = v_N/(ρ1 + h), λ̇ = v_E/((ρ2 + h) cos φ); ω_en = (−φ̇, λ̇ cos φ, λ̇ sin φ).
         let lat_dot = s.v_n.y / rm;
         let v_e_rn = s.v_n.x / rn;
-        let lon_dot = v_e_rn / cl;
-        let w_en = V3::new(-lat_dot, v_e_rn, lon_dot * sl);
+        let lon_dot = v_e_rn * e.sec_lat;
+        let w_en = V3::new(-lat_dot, v_e_rn, lon_dot * e.sin_lat);
         let omega_nb_b = s.omega_ib_b - c_bn * (w_ie + w_en);
 
         let v_air_b = c_bn * (s.v_n - u.wind_n);
@@ -293,29 +303,38 @@ impl RigidBody {
             None => m_alpha.exp(),
         };
         let rates_air = omega_nb_b - u.gust_rate_b;
-        let (f_aero, m_aero) =
-            self.aero
-                .forces_moments_e(u.density_kg_m3, &air, e_m_alpha, &rates_air, &u.controls);
-        let prop = self.prop.eval(u.density_kg_m3, air.va, u.controls.throttle);
+        let (f_aero, m_aero) = self
+            .aero
+            .forces_moments_held(&held.aero, &air, e_m_alpha, &rates_air);
+        let prop = self.prop.eval_held(&held.prop, air.va);
         let f_cm_b = (f_aero + V3::new(prop.thrust_n, 0.0, 0.0)) / self.mass;
         let moment_b = m_aero - V3::new(prop.torque_n_m, 0.0, 0.0);
 
-        let g = self.earth.gravity_sin(sl, s.alt_m);
+        let g = e.gravity.at(s.alt_m);
         let a_n = c_nb * f_cm_b - (2.0 * w_ie + w_en).cross(&s.v_n) - V3::new(0.0, 0.0, g);
         let w = s.omega_ib_b;
-        let omega_dot_b = self.j_inv * (moment_b - w.cross(&(self.j * w)));
+        let omega_dot_b = xz_symmetric_mul(
+            &self.j_inv,
+            &(moment_b - w.cross(&xz_symmetric_mul(&self.j, &w))),
+        );
         let r = self.lever_arm_b;
-        let f_imu_b = f_cm_b + omega_dot_b.cross(&r) + w.cross(&w.cross(&r));
+        // An IMU at the centre of mass (the default) reads f_cm_b itself.
+        let f_imu_b = if r == V3::zeros() {
+            f_cm_b
+        } else {
+            f_cm_b + omega_dot_b.cross(&r) + w.cross(&w.cross(&r))
+        };
 
         let q = &s.q_nb;
-        let o = omega_nb_b;
-        let q_dot = 0.5
-            * Vector4::new(
-                -q[1] * o.x - q[2] * o.y - q[3] * o.z,
-                q[0] * o.x + q[2] * o.z - q[3] * o.y,
-                q[0] * o.y + q[3] * o.x - q[1] * o.z,
-                q[0] * o.z + q[1] * o.y - q[2] * o.x,
-            );
+        // ½ q ⊗ (0, ω) with the ½ applied to ω: scaling by a power of two is
+        // exact, so the same bits as halving the product.
+        let o = 0.5 * omega_nb_b;
+        let q_dot = Vector4::new(
+            -q[1] * o.x - q[2] * o.y - q[3] * o.z,
+            q[0] * o.x + q[2] * o.z - q[3] * o.y,
+            q[0] * o.y + q[3] * o.x - q[1] * o.z,
+            q[0] * o.z + q[1] * o.y - q[2] * o.x,
+        );
         let ds = RigidBodyState {
             lat: lat_dot,
             lon: lon_dot,
@@ -337,14 +356,33 @@ impl RigidBody {
         (ds, w, f_imu_b, aux)
     }
 
+    /// The RK4 derivative: the state's, and those of the increments (ω_ib^b,
+    /// f_imu); the latitude's Earth quantities `held` over the step, or (None)
+    /// at the stage's latitude.
     #[inline(always)]
-    fn f(&self, x: &X, u: &StepInput, anchors: Option<&mut StageAnchors>) -> X {
-        let s = Self::unpack(x);
-        let (ds, w, f, _) = self.eval(&s, u, anchors);
-        let mut dx = Self::pack(&ds);
-        dx.fixed_rows_mut::<3>(DTH).copy_from(&w);
-        dx.fixed_rows_mut::<3>(DV).copy_from(&f);
-        dx
+    fn f(
+        &self,
+        s: &RigidBodyState,
+        u: &StepInput,
+        anchors: Option<&mut StageAnchors>,
+        held: Option<&EarthAtLat>,
+        terms: &InputTerms,
+    ) -> Stage {
+        let mut anchors = anchors;
+        let at_stage;
+        let e = match held {
+            Some(e) => e,
+            None => {
+                at_stage = self.earth_at(s.lat, anchors.as_deref_mut());
+                &at_stage
+            }
+        };
+        let (ds, w, f, _) = self.eval(s, u, anchors, e, terms);
+        Stage {
+            s: ds,
+            dth: w,
+            dv: f,
+        }
     }
 
     /// Advance `s` by `dt` with `substeps` classical RK4 substeps; returns the new
@@ -372,23 +410,108 @@ impl RigidBody {
         substeps: u32,
         anchors: &mut StageAnchors,
     ) -> (RigidBodyState, V3, V3) {
-        let mut x = Self::pack(s);
+        let mut x = Stage {
+            s: *s,
+            dth: V3::zeros(),
+            dv: V3::zeros(),
+        };
         let h = dt / f64::from(substeps.max(1));
         let mut a = (!self.libm_every_stage).then_some(anchors);
+        let terms = self.input_terms(u);
+        // Classical RK4 on the struct: each stage state is x + k·c, formed
+        // field by field (the increments do not feed back, so only their
+        // final combination is formed).
         for _ in 0..substeps.max(1) {
-            let k1 = self.f(&x, u, a.as_deref_mut());
-            let k2 = self.f(&(x + k1 * (0.5 * h)), u, a.as_deref_mut());
-            let k3 = self.f(&(x + k2 * (0.5 * h)), u, a.as_deref_mut());
-            let k4 = self.f(&(x + k3 * h), u, a.as_deref_mut());
-            x += (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
+            // The latitude moves by < 1e-7 rad within a step (25 m/s: 4e-8):
+            // one set of its Earth quantities serves all four stages, taken at
+            // the step's mid-time latitude φ0 + ½h v_N/(a + h0). RK4's weights
+            // (1, 2, 2, 1)/6 at t0, t0 + h/2, t0 + h/2, t0 + h average a
+            // latitude linear in time to exactly that, so the hold's error is
+            // second order in the step (a for ρ1 moves the midpoint by < 1 %
+            // of the half step's motion). tests/flight_stages.rs measures it.
+            let held = (!self.earth_every_stage).then(|| {
+                let lat_mid = x.s.lat + 0.5 * h * x.s.v_n.y / (self.earth.a_m + x.s.alt_m);
+                self.earth_at(lat_mid, a.as_deref_mut())
+            });
+            let e = held.as_ref();
+            let k1 = self.f(&x.s, u, a.as_deref_mut(), e, &terms);
+            let k2 = self.f(
+                &x.s.advanced(&k1.s, 0.5 * h),
+                u,
+                a.as_deref_mut(),
+                e,
+                &terms,
+            );
+            let k3 = self.f(
+                &x.s.advanced(&k2.s, 0.5 * h),
+                u,
+                a.as_deref_mut(),
+                e,
+                &terms,
+            );
+            let k4 = self.f(&x.s.advanced(&k3.s, h), u, a.as_deref_mut(), e, &terms);
+            x.add_rk4(&k1, &k2, &k3, &k4, h / 6.0);
             // Keep the quaternion on the unit sphere (the RK4 drift is O(h⁵)).
-            let qn = x.fixed_rows::<4>(Q).norm();
-            x.fixed_rows_mut::<4>(Q).scale_mut(1.0 / qn);
+            let qn = x.s.q_nb.norm();
+            x.s.q_nb.scale_mut(1.0 / qn);
         }
-        (
-            Self::unpack(&x),
-            x.fixed_rows::<3>(DTH).into_owned(),
-            x.fixed_rows::<3>(DV).into_owned(),
-        )
+        (x.s, x.dth, x.dv)
+    }
+}
+
+/// The terms of the derivative fixed by a step's held inputs (density and
+/// controls): those of the aerodynamics and of the propeller.
+#[derive(Clone, Copy, Debug)]
+struct InputTerms {
+    aero: AeroHeld,
+    prop: PropHeld,
+}
+
+/// The RK4 state: the rigid-body state and the IMU increments (Δθ_b, Δv_b)
+/// integrated alongside it (or the derivative of both).
+#[derive(Clone, Copy, Debug)]
+struct Stage {
+    s: RigidBodyState,
+    dth: V3,
+    dv: V3,
+}
+
+impl Stage {
+    /// x += (k1 + 2(k2 + k3) + k4)·h6, component by component in the order
+    /// ((k1 + (k2 + k3)·2) + k4)·h6.
+    #[inline(always)]
+    fn add_rk4(&mut self, k1: &Stage, k2: &Stage, k3: &Stage, k4: &Stage, h6: f64) {
+        let c = |a: f64, b: f64, c: f64, d: f64| (a + (b + c) * 2.0 + d) * h6;
+        let c3 = |a: &V3, b: &V3, c: &V3, d: &V3| (a + (b + c) * 2.0 + d) * h6;
+        let (s1, s2, s3, s4) = (&k1.s, &k2.s, &k3.s, &k4.s);
+        let x = &mut self.s;
+        x.lat += c(s1.lat, s2.lat, s3.lat, s4.lat);
+        x.lon += c(s1.lon, s2.lon, s3.lon, s4.lon);
+        x.alt_m += c(s1.alt_m, s2.alt_m, s3.alt_m, s4.alt_m);
+        x.v_n += c3(&s1.v_n, &s2.v_n, &s3.v_n, &s4.v_n);
+        x.q_nb += (s1.q_nb + (s2.q_nb + s3.q_nb) * 2.0 + s4.q_nb) * h6;
+        x.omega_ib_b += c3(
+            &s1.omega_ib_b,
+            &s2.omega_ib_b,
+            &s3.omega_ib_b,
+            &s4.omega_ib_b,
+        );
+        self.dth += c3(&k1.dth, &k2.dth, &k3.dth, &k4.dth);
+        self.dv += c3(&k1.dv, &k2.dv, &k3.dv, &k4.dv);
+    }
+}
+
+impl RigidBodyState {
+    /// The RK4 stage state s + ds·c.
+    #[inline(always)]
+    fn advanced(&self, ds: &RigidBodyState, c: f64) -> RigidBodyState {
+        RigidBodyState {
+            lat: self.lat + ds.lat * c,
+            lon: self.lon + ds.lon * c,
+            alt_m: self.alt_m + ds.alt_m * c,
+            v_n: self.v_n + ds.v_n * c,
+            q_nb: self.q_nb + ds.q_nb * c,
+            omega_ib_b: self.omega_ib_b + ds.omega_ib_b * c,
+        }
     }
 }
