@@ -18,6 +18,9 @@
 //!   23(3), 1978: exp([[−A, G q Gᵀ],[0, Aᵀ]] Δt) gives Φ = e^{AΔt} and the
 //!   discrete noise covariance Q_d. First-order channels reduce to the exact AR(1)
 //!   x_{k+1} = e^{−Δt/T} x_k + σ √(1 − e^{−2Δt/T}) ξ_k.
+//! - Without the angular components the v and w outputs alone are generated as
+//!   the ARMA(2,1) process with their sampled autocovariance ([`Arma21`]): one
+//!   random draw a step instead of three, equal in law.
 //!
 //! - MIL-F-8785C §3.7.2.1 medium/high altitude (h > 2000 ft): σ_u = σ_v = σ_w
 //!   from the probability-of-exceedance curves of Fig. 7 (reproduced in
@@ -386,6 +389,146 @@ impl Channel1 {
     }
 }
 
+/// The velocity output alone of a v/w channel (no angular rate wanted), as
+/// the ARMA(2,1) process with the same autocovariance: one innovation per
+/// step instead of the three of the state form [`Channel3`].
+///
+/// The unit-variance output y = (1 + √3 T s)/(1 + T s)² n (n of intensity T)
+/// has the Dryden lateral correlation R(τ) = (1 − τ/(2T)) e^{−τ/T}
+/// (MIL-F-8785C §3.7.2.3; Hoblit, *Gust Loads on Aircraft*, 1988, eq. 2.19),
+/// so sampled at Δt, with h = Δt/T and p = e^{−h}, γ_k = (1 − k h/2) p^k. The
+/// sampled output of a linear system with a double pole p is ARMA(2,1)
+/// (Granger & Morris 1976, as [`crate::imu::noise::WhiteAr1`]): z_k = y_k −
+/// 2p y_{k−1} + p² y_{k−2} is MA(1) with the autocovariances (from γ_k)
+///
+/// ```text
+/// c0 = 1 − p⁴ + 2h p²,   c1 = −p [(1 − p²) + (h/2)(1 + p²)],
+/// c0 + 2c1 = (1 − p)² (1 − p² − h p)        (no cancellation at small h)
+/// ```
+///
+/// matched by e_k + θ e_{k−1}: θ = 2c1/(c0 + √(c0² − 4c1²)) (the invertible
+/// root of θ/(1 + θ²) = c1/c0, in the form without cancellation) and
+/// σ_e² = c0/(1 + θ²). Gaussian processes with equal autocovariance are equal
+/// in law, so this is an exact discretisation of the output, as the
+/// Van Loan state form is of the state.
+#[derive(Clone, Debug)]
+struct Arma21 {
+    a1: f64,
+    a2: f64,
+    theta: f64,
+    sigma_e: f64,
+    /// y_{k}, y_{k−1}, e_{k} (the newest output first).
+    y1: f64,
+    y2: f64,
+    e1: f64,
+}
+
+impl Arma21 {
+    /// (p, θ, σ_e) at h = Δt/T.
+    fn coefficients(t: f64, dt: f64) -> (f64, f64, f64) {
+        let h = dt / t;
+        let p = (-h).exp();
+        let p2 = p * p;
+        let one_minus_p = -(-h).exp_m1();
+        let one_minus_p2 = -(-2.0 * h).exp_m1();
+        let c0 = -(-4.0 * h).exp_m1() + 2.0 * h * p2;
+        let c1 = -p * (one_minus_p2 + 0.5 * h * (1.0 + p2));
+        let c0_plus = one_minus_p * one_minus_p * (one_minus_p2 - h * p);
+        let c0_minus = c0 - 2.0 * c1;
+        let theta = 2.0 * c1 / (c0 + (c0_plus * c0_minus).sqrt());
+        let sigma_e = (c0 / (1.0 + theta * theta)).sqrt();
+        (p, theta, sigma_e)
+    }
+
+    /// Started from the stationary law of (y_{−1}, y_{−2}, e_{−1}):
+    /// Var y = 1, Cov(y_{−1}, y_{−2}) = γ1, Cov(y_{−1}, e_{−1}) = σ_e²,
+    /// Cov(y_{−2}, e_{−1}) = 0.
+    fn new(t: f64, dt: f64, rng: &mut StreamRng) -> Self {
+        let mut c = Self {
+            a1: 0.0,
+            a2: 0.0,
+            theta: 0.0,
+            sigma_e: 0.0,
+            y1: 0.0,
+            y2: 0.0,
+            e1: 0.0,
+        };
+        c.retune(t, dt);
+        let p = 0.5 * c.a1; // exact: a1 = 2p
+        let g1 = p * (1.0 - 0.5 * dt / t);
+        let s2 = c.sigma_e * c.sigma_e;
+        let cov = M3s::new(1.0, g1, s2, g1, 1.0, 0.0, s2, 0.0, s2);
+        let xi = SVector::<f64, 3>::from_fn(|_, _| StandardNormal.sample(rng));
+        let s = chol3(&cov) * xi;
+        c.y1 = s[0];
+        c.y2 = s[1];
+        c.e1 = s[2];
+        c
+    }
+
+    fn retune(&mut self, t: f64, dt: f64) {
+        let (p, theta, sigma_e) = Self::coefficients(t, dt);
+        self.a1 = 2.0 * p;
+        self.a2 = -p * p;
+        self.theta = theta;
+        self.sigma_e = sigma_e;
+    }
+
+    #[inline]
+    fn step(&mut self, rng: &mut StreamRng) {
+        let xi: f64 = StandardNormal.sample(rng);
+        let e = self.sigma_e * xi;
+        let y = self.a1 * self.y1 + self.a2 * self.y2 + (e + self.theta * self.e1);
+        self.y2 = self.y1;
+        self.y1 = y;
+        self.e1 = e;
+    }
+}
+
+/// A v or w channel: the full state (velocity and the angular rate derived
+/// from it) when the angular components are generated, else the velocity
+/// output alone (one random draw a step instead of three).
+#[derive(Clone, Debug)]
+enum Lateral {
+    State(Channel3),
+    Output(Arma21),
+}
+
+impl Lateral {
+    fn new(angular: bool, t: f64, t_r: f64, dt: f64, rng: &mut StreamRng) -> Self {
+        if angular {
+            Self::State(Channel3::new(t, t_r, dt, rng))
+        } else {
+            Self::Output(Arma21::new(t, dt, rng))
+        }
+    }
+
+    fn retune(&mut self, t: f64, t_r: f64, dt: f64) {
+        match self {
+            Self::State(c) => c.retune(t, t_r, dt),
+            Self::Output(c) => c.retune(t, dt),
+        }
+    }
+
+    #[inline(always)]
+    fn step(&mut self, rng: &mut StreamRng) {
+        match self {
+            Self::State(c) => c.step(rng),
+            Self::Output(c) => c.step(rng),
+        }
+    }
+
+    /// Unit-variance velocity output y and its high-passed part y − z (the
+    /// latter only in the state form; 0 otherwise, where nothing reads it).
+    #[inline]
+    fn out(&self) -> (f64, f64) {
+        match self {
+            Self::State(c) => c.out(),
+            Self::Output(c) => (c.y1, 0.0),
+        }
+    }
+}
+
 /// The Dryden gust generator. A plain struct with a `step` method.
 #[derive(Clone, Debug)]
 pub struct Dryden {
@@ -398,8 +541,8 @@ pub struct Dryden {
     sigma_p: f64,
     u: Channel1,
     p: Channel1,
-    v: Channel3,
-    w: Channel3,
+    v: Lateral,
+    w: Lateral,
     rng_u: StreamRng,
     rng_v: StreamRng,
     rng_w: StreamRng,
@@ -437,8 +580,8 @@ impl Dryden {
             sigma_p: params.sigma_p_rad_s(wingspan_m),
             u: Channel1::new(tu, dt_s, &mut rng_u),
             p: Channel1::new(tp, dt_s, &mut rng_p),
-            v: Channel3::new(tv, tr, dt_s, &mut rng_v),
-            w: Channel3::new(tw, tq, dt_s, &mut rng_w),
+            v: Lateral::new(cfg.angular, tv, tr, dt_s, &mut rng_v),
+            w: Lateral::new(cfg.angular, tw, tq, dt_s, &mut rng_w),
             rng_u,
             rng_v,
             rng_w,
@@ -564,6 +707,114 @@ mod tests {
             let var = (h * p * h.transpose())[(0, 0)];
             assert!((var - 1.0).abs() < 1e-9, "dt {dt}: {var}");
         }
+    }
+
+    /// Stationary covariance of x⁺ = F x + w, Cov w = Q, by doubling.
+    fn stationary(f: &M3s, q: &M3s) -> M3s {
+        let (mut p, mut f) = (*q, *f);
+        for _ in 0..48 {
+            p += f * p * f.transpose();
+            f = f * f;
+        }
+        p
+    }
+
+    #[test]
+    fn arma21_has_the_autocovariance_of_the_state_form() {
+        // Reference 1: the Van Loan state form (Channel3), γ_k = H Φ^k P Hᵀ.
+        // Reference 2: the Dryden lateral correlation (1 − τ/2T) e^{−τ/T}
+        // (MIL-F-8785C; Hoblit 1988 eq. 2.19) at τ = kΔt.
+        // h = Δt/T from the thesis cruise (T ≈ 21 s at 100 Hz) to Δt > T.
+        let mut rng = rng::stream(1, 0, "t");
+        let s3 = 3f64.sqrt();
+        let hrow = nalgebra::RowVector3::new(s3, 1.0 - s3, 0.0);
+        for (t, dt) in [
+            (21.0, 0.01),
+            (16.0, 0.01),
+            (1.0, 0.01),
+            (0.3, 0.1),
+            (0.05, 0.1),
+        ] {
+            let c3 = Channel3::new(t, 0.2, dt, &mut rng);
+            let p3 = stationary(&c3.phi, &(c3.chol * c3.chol.transpose()));
+            let a = Arma21::new(t, dt, &mut rng);
+            // The ARMA's own autocovariance from its MA(∞) weights
+            // ψ_j = (j + 1)p^j + θ j p^{j−1} = p^j (1 + α j), α = 1 + θ/p:
+            // γ_k = σ_e² p^k [(1 + αk) S0 + α(2 + αk) S1 + α² S2] with
+            // S_m = Σ j^m q^j, q = p² (closed forms of the geometric sums).
+            let p = 0.5 * a.a1;
+            let alpha = 1.0 + a.theta / p;
+            let q = p * p;
+            let (s0, s1, s2) = (
+                1.0 / (1.0 - q),
+                q / (1.0 - q).powi(2),
+                q * (1.0 + q) / (1.0 - q).powi(3),
+            );
+            let h = dt / t;
+            let mut phik = M3s::identity();
+            for k in 0..=400usize {
+                let kf = k as f64;
+                let state = (hrow * phik * p3 * hrow.transpose())[(0, 0)];
+                let arma = a.sigma_e.powi(2)
+                    * p.powi(k as i32)
+                    * ((1.0 + alpha * kf) * s0
+                        + alpha * (2.0 + alpha * kf) * s1
+                        + alpha * alpha * s2);
+                let exact = (1.0 - 0.5 * kf * h) * (-kf * h).exp();
+                assert!(
+                    (arma - state).abs() < 1e-9,
+                    "T {t} dt {dt} lag {k}: {arma} vs {state}"
+                );
+                assert!(
+                    (arma - exact).abs() < 1e-9,
+                    "T {t} dt {dt} lag {k}: {arma} vs {exact}"
+                );
+                phik *= c3.phi;
+            }
+            // The start is drawn from the stationary law: E y = 0, and the
+            // innovation is invertible.
+            assert!(a.theta.abs() < 1.0 && a.sigma_e > 0.0);
+        }
+    }
+
+    #[test]
+    fn velocity_only_series_has_the_dryden_variance_and_correlation() {
+        // A statistical check of the generated ARMA(2,1) output against
+        // γ(τ) = σ² (1 − τ/2T) e^{−τ/T} (MIL-F-8785C lateral spectrum):
+        // T = 0.5 s at 100 Hz, 2^21 samples ≈ 21 000 correlation times. The
+        // standard error of a sample autocovariance of this process is about
+        // √(2T/N Δt)·σ² ≈ 0.007σ²; the bounds are 5 of those.
+        let cfg = TurbulenceConfig {
+            severity: Severity::Moderate,
+            w20_m_s: None,
+            angular: false,
+        };
+        let v = 20.0;
+        let agl = 10.0; // L_w = h = 10 m, T_w = L_w/V = 0.5 s
+        let mut d = Dryden::new(&cfg, 2.9, 0.01, agl, v, 3, 0);
+        let pr = d.params();
+        let tw = pr.l_w_m / v;
+        let n = 1 << 21;
+        let w: Vec<f64> = d.series(n, agl, v).iter().map(|s| s.vel_b.z).collect();
+        let var = pr.sigma_w_m_s.powi(2);
+        let se = (2.0 * tw / (n as f64 * 0.01)).sqrt() * var;
+        let mean = w.iter().sum::<f64>() / n as f64;
+        for lag in [0usize, 10, 25, 50, 100, 200] {
+            let c = w[..n - lag]
+                .iter()
+                .zip(&w[lag..])
+                .map(|(a, b)| (a - mean) * (b - mean))
+                .sum::<f64>()
+                / (n - lag) as f64;
+            let tau = lag as f64 * 0.01;
+            let want = var * (1.0 - tau / (2.0 * tw)) * (-tau / tw).exp();
+            assert!(
+                (c - want).abs() < 5.0 * se,
+                "lag {lag}: {c} vs {want} (se {se})"
+            );
+        }
+        // No angular components without `angular`.
+        assert_eq!(d.sample().rate_b, V3::zeros());
     }
 
     #[test]
