@@ -57,7 +57,9 @@ use rand_distr::StandardNormal;
 use crate::attitude::{skew, M3, V3};
 use crate::error::{Error, Result};
 use crate::rng::stream;
-use noise::{AxisNoise, FlickerBank, GaussMarkov, RandomWalk, SlowNoise, White, WhiteAr1};
+use noise::{
+    AxisNoise, FastNoise, FlickerBank, GaussMarkov, RandomWalk, SlowNoise, White, WhiteAr1,
+};
 
 /// Per-step additive perturbations of the IMU errors supplied from outside the
 /// sensor model — the seam through which the thermal model adds its
@@ -143,7 +145,8 @@ pub struct Triad {
     pub bias: V3,
     /// Scale-factor error k (constant + per-run draw).
     pub scale: V3,
-    /// Cross-coupling matrix with zero diagonal (skew U + general + draws).
+    /// Cross-coupling matrix with zero diagonal (skew U + general + draws);
+    /// read-only after construction (its non-zero test is cached).
     pub cross: M3,
     /// Diagonal g-sensitivity (gyros only).
     pub g_sensitivity: V3,
@@ -153,6 +156,9 @@ pub struct Triad {
     residual: [f64; 3],
     noise: [AxisNoise; 3],
     has_g: bool,
+    /// `cross` has a non-zero entry (else u = x: skipping the product of a
+    /// zero matrix is exact).
+    has_cross: bool,
 }
 
 impl Triad {
@@ -177,7 +183,7 @@ impl Triad {
             scale[i] = p.scale[i] + draw(seed, run, &unit, p.scale_sigma[i]);
             let nz = &mut noise[i];
             if p.white_density[i] > 0.0 {
-                nz.white = Some(White::new(
+                nz.fast = FastNoise::White(White::new(
                     p.white_density[i] / dt.sqrt(),
                     stream(seed, run, &n("white")),
                 ));
@@ -226,24 +232,20 @@ impl Triad {
                         format!("gives d = {} outside [0, 1) at this rate", ar.d),
                     ));
                 }
-                match nz.white.take() {
+                nz.fast = match std::mem::take(&mut nz.fast) {
                     // Both on: one ARMA(1,1) stream, equal in law (noise.rs).
-                    Some(w) => {
-                        nz.white_ar1 = Some(WhiteAr1::new(
-                            w.sigma,
-                            ar.c,
-                            ar.d,
-                            stream(seed, run, &n("white_ar1")),
-                        ))
-                    }
-                    None => {
-                        nz.ar1 = Some(GaussMarkov::from_ar1(
-                            ar.c,
-                            ar.d,
-                            stream(seed, run, &n("ar1")),
-                        ))
-                    }
-                }
+                    FastNoise::White(w) => FastNoise::WhiteAr1(WhiteAr1::new(
+                        w.sigma,
+                        ar.c,
+                        ar.d,
+                        stream(seed, run, &n("white_ar1")),
+                    )),
+                    _ => FastNoise::Ar1(GaussMarkov::from_ar1(
+                        ar.c,
+                        ar.d,
+                        stream(seed, run, &n("ar1")),
+                    )),
+                };
             }
             nz.finish();
         }
@@ -271,6 +273,7 @@ impl Triad {
             residual: [0.0; 3],
             noise,
             has_g: p.g_sensitivity.iter().any(|g| *g != 0.0),
+            has_cross: cross.iter().any(|c| *c != 0.0),
         })
     }
 
@@ -280,7 +283,11 @@ impl Triad {
     #[inline]
     fn corrupt(&mut self, x: &V3, f_s: &V3, extra: &SensorError) -> V3 {
         // What each sensing axis picks up; the channel gain scales all of it.
-        let u = x + self.cross * x;
+        let u = if self.has_cross {
+            x + self.cross * x
+        } else {
+            *x
+        };
         // Each axis owns its noise streams, so drawing all three first does
         // not change any draw.
         let n = V3::new(
@@ -332,8 +339,11 @@ impl Triad {
 /// a fixed sample rate, with the random draws of one Monte Carlo run.
 #[derive(Clone, Debug)]
 pub struct Imu {
-    /// Airframe → instrument axes, I − [φ×] (the seed's table).
+    /// Airframe → instrument axes, I − [φ×] (the seed's table); read-only
+    /// after construction (its identity test is cached).
     pub c_sb: M3,
+    /// `c_sb` differs from the identity (else x_s = x_b exactly).
+    installed_off_axis: bool,
     pub gyro: Triad,
     pub accel: Triad,
     pub dt: f64,
@@ -382,6 +392,7 @@ impl Imu {
         let c_sb = M3::identity() - skew(&phi);
         Ok(Imu {
             c_sb,
+            installed_off_axis: c_sb != M3::identity(),
             gyro: Triad::new(&p.gyro, dt, seed, run, "gyro", session)?,
             accel: Triad::new(&p.accel, dt, seed, run, "accel", session)?,
             dt,
@@ -390,8 +401,11 @@ impl Imu {
 
     #[inline]
     fn corrupt_rates(&mut self, omega_ib_b: &V3, f_b: &V3, pert: &SensorPerturbation) -> (V3, V3) {
-        let w_s = self.c_sb * omega_ib_b;
-        let f_s = self.c_sb * f_b;
+        let (w_s, f_s) = if self.installed_off_axis {
+            (self.c_sb * omega_ib_b, self.c_sb * f_b)
+        } else {
+            (*omega_ib_b, *f_b)
+        };
         let g = self.gyro.corrupt(&w_s, &f_s, &pert.gyro());
         let a = self.accel.corrupt(&f_s, &f_s, &pert.accel());
         (g, a)

@@ -261,14 +261,23 @@ impl SlowNoise {
     }
 }
 
+/// The per-sample term of one axis: at most one of white noise, the seed's
+/// AR(1), or both as one ARMA(1,1) stream.
+#[derive(Clone, Debug, Default)]
+pub enum FastNoise {
+    #[default]
+    None,
+    White(White),
+    Ar1(GaussMarkov),
+    WhiteAr1(WhiteAr1),
+}
+
 /// All noise of one axis, in rate units (rad/s or m/s²). Terms that are
 /// switched off draw nothing, so switching one term does not change another
 /// (except that white noise and AR(1) together share one ARMA stream).
 #[derive(Clone, Debug, Default)]
 pub struct AxisNoise {
-    pub white: Option<White>,
-    pub ar1: Option<GaussMarkov>,
-    pub white_ar1: Option<WhiteAr1>,
+    pub fast: FastNoise,
     pub slow: SlowNoise,
     /// `slow.is_on()`, cached by [`AxisNoise::finish`].
     slow_on: bool,
@@ -281,19 +290,16 @@ impl AxisNoise {
     }
     #[inline]
     pub fn step(&mut self) -> f64 {
-        let mut v = 0.0;
-        if let Some(p) = &mut self.white {
-            v += p.step();
-        }
-        if let Some(p) = &mut self.ar1 {
-            v += p.step();
-        }
-        if let Some(p) = &mut self.white_ar1 {
-            v += p.step();
-        }
+        let v = match &mut self.fast {
+            FastNoise::None => 0.0,
+            FastNoise::White(p) => p.step(),
+            FastNoise::Ar1(p) => p.step(),
+            FastNoise::WhiteAr1(p) => p.step(),
+        };
         if self.slow_on {
-            v += self.slow.step();
+            v + self.slow.step()
+        } else {
+            v
         }
-        v
     }
 }
