@@ -100,12 +100,23 @@ impl GyroThermalConfig {
 
 /// Coefficients of one triad laid out by power, so the three axes evaluate
 /// in lock-step (the compiler vectorises the 3-wide Horner loops).
+///
+/// Terms that are zero on all three axes are skipped — a cubic coefficient
+/// (Horner then starts at x²), the whole scale polynomial, the dT/dt and the
+/// hysteresis terms. That is exact: a zero leading coefficient adds 0·x to
+/// the next one, and a zero term adds 0 to the sum (the results differ at
+/// most in the sign of an exact zero).
 #[derive(Clone, Copy, Debug)]
 struct Axes {
     b: [[f64; 3]; 3], // b[k][axis]: coefficient of x^(k+1)
     s: [[f64; 3]; 3], // dimensionless
     k_dtdt: [f64; 3],
     half_h: [f64; 3],
+    cubic_bias: bool,
+    scale_on: bool,
+    cubic_scale: bool,
+    dtdt_on: bool,
+    hysteresis_on: bool,
 }
 
 impl Axes {
@@ -118,23 +129,55 @@ impl Axes {
                 s[k][axis] = scale_ppm[axis][k] * 1e-6;
             }
         }
+        let any = |v: &[f64; 3]| v.iter().any(|c| *c != 0.0);
         Self {
             b,
             s,
             k_dtdt: k,
             half_h: h.map(|v| 0.5 * v),
+            cubic_bias: any(&b[2]),
+            scale_on: s.iter().any(any),
+            cubic_scale: any(&s[2]),
+            dtdt_on: any(&k),
+            hysteresis_on: any(&h),
         }
     }
 
     /// (bias, scale) at x = T − T_ref, rate dT/dt and hysteresis state z.
     #[inline(always)]
     fn eval(&self, x: f64, dtdt: f64, z: f64) -> (V3, V3) {
-        let mut bias = [0.0; 3];
-        let mut scale = [0.0; 3];
+        // Each term a 3-wide loop of its own (the flags outside the loops, so
+        // the compiler vectorises each).
+        let mut bias = self.b[1];
+        if self.cubic_bias {
+            for i in 0..3 {
+                bias[i] += self.b[2][i] * x;
+            }
+        }
         for i in 0..3 {
-            let pb = ((self.b[2][i] * x + self.b[1][i]) * x + self.b[0][i]) * x;
-            bias[i] = pb + self.k_dtdt[i] * dtdt + self.half_h[i] * z;
-            scale[i] = ((self.s[2][i] * x + self.s[1][i]) * x + self.s[0][i]) * x;
+            bias[i] = (bias[i] * x + self.b[0][i]) * x;
+        }
+        if self.dtdt_on {
+            for i in 0..3 {
+                bias[i] += self.k_dtdt[i] * dtdt;
+            }
+        }
+        if self.hysteresis_on {
+            for i in 0..3 {
+                bias[i] += self.half_h[i] * z;
+            }
+        }
+        let mut scale = [0.0; 3];
+        if self.scale_on {
+            scale = self.s[1];
+            if self.cubic_scale {
+                for i in 0..3 {
+                    scale[i] += self.s[2][i] * x;
+                }
+            }
+            for i in 0..3 {
+                scale[i] = (scale[i] * x + self.s[0][i]) * x;
+            }
         }
         (V3::from(bias), V3::from(scale))
     }
