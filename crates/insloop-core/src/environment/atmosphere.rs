@@ -84,14 +84,17 @@ impl Layer {
     }
 }
 
+/// The troposphere: its base values are the sea-level constants.
+const TROPOSPHERE: Layer = Layer {
+    h_b: 0.0,
+    lapse: LAYERS[0].1,
+    t_b: T0_K,
+    p_b: P0_PA,
+};
+
 /// The layer table with base values by continuity from sea level.
 fn layers() -> [Layer; 4] {
-    let mut out = [Layer {
-        h_b: 0.0,
-        lapse: LAYERS[0].1,
-        t_b: T0_K,
-        p_b: P0_PA,
-    }; 4];
+    let mut out = [TROPOSPHERE; 4];
     for i in 1..4 {
         let below = out[i - 1];
         let (h_b, lapse) = LAYERS[i];
@@ -138,6 +141,12 @@ pub fn check_altitude(alt_m: f64, key: &str) -> Result<()> {
 
 #[inline]
 fn layer_at(h: f64) -> &'static Layer {
+    // The troposphere is the table's first entry, a constant: no table look-up
+    // (nor its lazy initialisation) for the heights a flight spends its time at.
+    // Below its base the table search gives it too.
+    if h < H_TROPOPAUSE_M {
+        return &TROPOSPHERE;
+    }
     let t = &*LAYER_TABLE;
     let i = t.iter().rposition(|l| h >= l.h_b).unwrap_or(0);
     &t[i]
@@ -341,6 +350,24 @@ impl PressureAnchor {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn troposphere_shortcut_is_the_table_layer() {
+        // `layer_at` returns the constant troposphere below 11 km; the table
+        // search (USSA 1976 table 4 by continuity) must give the same layer.
+        let t = layers();
+        for h in [
+            -5000.0, -1.0, 0.0, 400.0, 10_999.0, 11_000.0, 15_000.0, 33_000.0,
+        ] {
+            let i = t.iter().rposition(|l| h >= l.h_b).unwrap_or(0);
+            let got = layer_at(h);
+            assert_eq!(
+                (got.h_b, got.lapse, got.t_b, got.p_b),
+                (t[i].h_b, t[i].lapse, t[i].t_b, t[i].p_b),
+                "{h}"
+            );
+        }
+    }
 
     #[test]
     fn anchored_pressure_is_the_direct_formula_to_a_few_ulp() {
