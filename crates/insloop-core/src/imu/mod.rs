@@ -159,6 +159,10 @@ pub struct Triad {
     /// `cross` has a non-zero entry (else u = x: skipping the product of a
     /// zero matrix is exact).
     has_cross: bool,
+    /// Some axis saturates / is quantised (else those loops are skipped).
+    has_range: bool,
+    has_lsb_rate: bool,
+    has_lsb_inc: bool,
 }
 
 impl Triad {
@@ -274,13 +278,16 @@ impl Triad {
             noise,
             has_g: p.g_sensitivity.iter().any(|g| *g != 0.0),
             has_cross: cross.iter().any(|c| *c != 0.0),
+            has_range: p.range.iter().any(|r| *r > 0.0),
+            has_lsb_rate: p.lsb_rate.iter().any(|q| *q > 0.0),
+            has_lsb_inc: p.lsb_increment.iter().any(|q| *q > 0.0),
         })
     }
 
     /// Steps 2–4 of the pipeline on instrument-axis input `x` (rate units):
     /// y = (1 + k + s)∘(I + M)x + b0 + b (+ G f) + noise, then saturation;
     /// `extra` is the per-step (s, b).
-    #[inline]
+    #[inline(always)]
     fn corrupt(&mut self, x: &V3, f_s: &V3, extra: &SensorError) -> V3 {
         // What each sensing axis picks up; the channel gain scales all of it.
         let u = if self.has_cross {
@@ -300,13 +307,17 @@ impl Triad {
             bias: self.bias,
         };
         let mut y = unit.raw_pipeline(extra, &u, &n);
-        for i in 0..3 {
-            if self.has_g {
+        if self.has_g {
+            for i in 0..3 {
                 y[i] += self.g_sensitivity[i] * f_s[i];
             }
-            let r = self.range[i];
-            if r > 0.0 {
-                y[i] = y[i].clamp(-r, r);
+        }
+        if self.has_range {
+            for i in 0..3 {
+                let r = self.range[i];
+                if r > 0.0 {
+                    y[i] = y[i].clamp(-r, r);
+                }
             }
         }
         y
@@ -314,6 +325,9 @@ impl Triad {
 
     #[inline]
     fn quantise_rate(&self, y: &mut V3) {
+        if !self.has_lsb_rate {
+            return;
+        }
         for i in 0..3 {
             let q = self.lsb_rate[i];
             if q > 0.0 {
@@ -324,6 +338,9 @@ impl Triad {
 
     #[inline]
     fn quantise_increment(&mut self, y: &mut V3) {
+        if !self.has_lsb_inc {
+            return;
+        }
         for i in 0..3 {
             let q = self.lsb_inc[i];
             if q > 0.0 {
@@ -347,6 +364,8 @@ pub struct Imu {
     pub gyro: Triad,
     pub accel: Triad,
     pub dt: f64,
+    /// 1/dt, formed once (the same bits as dividing each sample).
+    inv_dt: f64,
 }
 
 impl Imu {
@@ -396,6 +415,7 @@ impl Imu {
             gyro: Triad::new(&p.gyro, dt, seed, run, "gyro", session)?,
             accel: Triad::new(&p.accel, dt, seed, run, "accel", session)?,
             dt,
+            inv_dt: 1.0 / dt,
         })
     }
 
@@ -440,7 +460,7 @@ impl Imu {
         dv_ideal: &V3,
         pert: &SensorPerturbation,
     ) -> ImuOutput {
-        let inv = 1.0 / self.dt;
+        let inv = self.inv_dt;
         let (g, a) = self.corrupt_rates(&(dtheta_ideal * inv), &(dv_ideal * inv), pert);
         let mut g = g * self.dt;
         let mut a = a * self.dt;

@@ -288,7 +288,7 @@ impl AxisNoise {
     pub fn finish(&mut self) {
         self.slow_on = self.slow.is_on();
     }
-    #[inline]
+    #[inline(always)]
     pub fn step(&mut self) -> f64 {
         let v = match &mut self.fast {
             FastNoise::None => 0.0,
