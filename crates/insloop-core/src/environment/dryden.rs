@@ -382,7 +382,7 @@ impl Channel1 {
         self.a = (-dt / t).exp();
         self.b = (1.0 - self.a * self.a).sqrt();
     }
-    #[inline]
+    #[inline(always)]
     fn step(&mut self, rng: &mut StreamRng) {
         let xi: f64 = StandardNormal.sample(rng);
         self.x = self.a * self.x + self.b * xi;
