@@ -114,3 +114,65 @@ fn val_stage_series_keep_closure_and_schuler_within_1_percent() {
     assert!((peak / analytic - 1.0).abs() < 0.2, "{peak} vs {analytic}");
     assert!(d_schuler < 0.01 * peak, "{d_schuler} m");
 }
+
+/// C_nb re-orthonormalised every `ins::ORTHONORMALISE_EVERY` increments steps
+/// (the default) against every step, on the flight above (series path):
+/// the closure and the Schuler response differ by less than 1 % of their
+/// own size.
+#[test]
+fn val_sparse_orthonormalisation_keeps_closure_and_schuler_within_1_percent() {
+    use insloop_core::ins::ORTHONORMALISE_EVERY;
+    assert!(
+        ORTHONORMALISE_EVERY > 1,
+        "the test compares two different paths"
+    );
+    let cfg = config();
+    let mut f = Flight::new(&cfg, 7, 0).unwrap();
+    let earth = f.earth;
+    let t0 = f.truth_nav(25.0).nav;
+    let mut v0 = t0;
+    v0.v_n.y += DV_NORTH;
+    // [closure, Schuler] × [every step, sparse].
+    let new = |s: NavState, every: bool| {
+        let mut i = Ins::new(earth, s, Algorithm::Increments, VerticalChannel::Inertial);
+        if every {
+            i.orthonormalise_every = 1;
+        }
+        i
+    };
+    let mut ins = [new(t0, true), new(t0, false), new(v0, true), new(v0, false)];
+    let (mut closure, mut d_closure) = ([0.0f64; 2], 0.0f64);
+    let (mut peak, mut d_schuler) = (0.0f64, 0.0f64);
+    let per_s = (1.0 / cfg.dt_s).round() as usize;
+    for k in 1..=3600 * per_s {
+        assert!(f.step().is_ok(), "flight ended at step {k}");
+        let (dth, dv) = f.aircraft.increments();
+        for i in &mut ins {
+            i.step_increments(&dth, &dv, cfg.dt_s);
+        }
+        let truth: NavState = f.truth_nav(0.0).nav;
+        let e: Vec<_> = ins
+            .iter()
+            .map(|i| nav_error(&earth, i.state(), &truth))
+            .collect();
+        for j in 0..2 {
+            closure[j] = closure[j].max(e[j].east_m.hypot(e[j].north_m));
+        }
+        d_closure = d_closure.max((e[0].east_m - e[1].east_m).hypot(e[0].north_m - e[1].north_m));
+        if k % per_s == 0 {
+            peak = peak.max(e[2].north_m.abs());
+            d_schuler = d_schuler.max((e[2].north_m - e[3].north_m).abs());
+        }
+    }
+    eprintln!(
+        "closure: every step {:.6e} m, every {ORTHONORMALISE_EVERY} {:.6e} m, largest \
+         difference {d_closure:.3e} m; Schuler peak {peak:.3} m, largest difference \
+         {d_schuler:.3e} m",
+        closure[0], closure[1]
+    );
+    assert!(closure[0] > 1.0 && closure[0] < 50.0, "{}", closure[0]);
+    assert!(d_closure < 0.01 * closure[0], "{d_closure} m");
+    assert!((closure[1] - closure[0]).abs() < 0.01 * closure[0]);
+    assert!(peak > 100.0, "{peak} m");
+    assert!(d_schuler < 0.01 * peak, "{d_schuler} m");
+}

@@ -64,12 +64,27 @@ fn run_trig(
     seconds: usize,
     exact_trig: bool,
 ) -> Vec<NavError> {
+    run_with(alg, vertical, heading_deg, dw, df, seconds, |ins| {
+        ins.exact_trig = exact_trig
+    })
+}
+
+/// [`run`] with the SINS's switches set by `configure` before the first step.
+fn run_with(
+    alg: Algorithm,
+    vertical: VerticalChannel,
+    heading_deg: f64,
+    dw: V3,
+    df: V3,
+    seconds: usize,
+    configure: impl Fn(&mut Ins),
+) -> Vec<NavError> {
     let earth = Earth::krasovsky();
     let (truth, w, f) = stationary(heading_deg);
     let (w, f) = (w + dw, f + df);
     let dt = 1.0 / RATE_HZ;
     let mut ins = Ins::new(earth, truth, alg, vertical);
-    ins.exact_trig = exact_trig;
+    configure(&mut ins);
     let mut out = vec![NavError::default()];
     for _ in 0..seconds {
         for _ in 0..RATE_HZ as usize {
@@ -241,5 +256,56 @@ fn val_schuler_carried_trig_within_1pc_of_exact() {
             );
             assert!(worst_diff <= 0.01 * worst_model, "{alg:?} {what}");
         }
+    }
+}
+
+/// C_nb re-orthonormalised every `ins::ORTHONORMALISE_EVERY` increments steps
+/// (the default) against every step: the Schuler response to a north
+/// accelerometer bias and the ramp from an east gyro drift move by less than
+/// 1 % of their error against the analytic formulas, at every second.
+#[test]
+fn val_schuler_sparse_orthonormalisation_within_1pc_of_every_step() {
+    use insloop_core::ins::ORTHONORMALISE_EVERY;
+    assert!(
+        ORTHONORMALISE_EVERY > 1,
+        "the test compares two different paths"
+    );
+    let earth = Earth::krasovsky();
+    let (r, g, ws) = schuler(&earth);
+    let (b, eps) = (1e-3, 0.01f64.to_radians() / 3600.0);
+    let alg = Algorithm::Increments;
+    for (what, heading, dw, df, seconds) in [
+        ("accel bias", 0.0, V3::zeros(), V3::new(b, 0.0, 0.0), 1200),
+        (
+            "gyro drift",
+            90.0,
+            V3::new(eps, 0.0, 0.0),
+            V3::zeros(),
+            1200,
+        ),
+    ] {
+        let v = VerticalChannel::Fixed;
+        let every = run_with(alg, v, heading, dw, df, seconds, |ins| {
+            ins.orthonormalise_every = 1
+        });
+        let sparse = run_with(alg, v, heading, dw, df, seconds, |_| {});
+        let model = |t: f64| {
+            if what == "accel bias" {
+                b * r / g * (1.0 - (ws * t).cos())
+            } else {
+                -r * eps * (t - (ws * t).sin() / ws)
+            }
+        };
+        // From t = 300 s, as in `val_schuler_carried_trig_within_1pc_of_exact`.
+        let (mut worst_model, mut worst_diff) = (0.0f64, 0.0f64);
+        for t in 300..=seconds {
+            worst_model = worst_model.max((every[t].north_m - model(t as f64)).abs());
+            worst_diff = worst_diff.max((every[t].north_m - sparse[t].north_m).abs());
+        }
+        eprintln!(
+            "{what}: largest |every step − formula| {worst_model:.3e} m, \
+             |every {ORTHONORMALISE_EVERY} − every step| {worst_diff:.3e} m"
+        );
+        assert!(worst_diff <= 0.01 * worst_model, "{what}");
     }
 }

@@ -4,7 +4,7 @@
 //! algorithms; 30-min manoeuvring flight < 5 m with `increments`.
 
 mod common;
-use common::{generate, run, run_trig};
+use common::{generate, run, run_trig, run_with};
 use insloop_core::ins::{Algorithm, VerticalChannel};
 
 const STATIONARY_1H: &str = r#"
@@ -123,5 +123,55 @@ fn val_closure_carried_trig_within_1pc_of_exact() {
             assert!(diff <= 0.01 * worst_exact, "{name} {alg:?}: {diff} m");
             assert!((worst_carried - worst_exact).abs() <= 0.01 * worst_exact);
         }
+    }
+}
+
+/// C_nb re-orthonormalised every `ins::ORTHONORMALISE_EVERY` increments steps
+/// (the default) against every step, over the same three trajectories: the
+/// error histories differ by less than 1 % of the largest error at every
+/// sample. Where that error is itself rounding (the 1 h cruise closes to
+/// ~2 µm against its 1 m requirement, stationary to 0), the bound is 0.1 µm
+/// instead: rounding level too. The 1 h turbulent flight of
+/// tests/flight_stages.rs (closure 14.6 m, Schuler 401 m) is the comparison
+/// at realistic errors.
+#[test]
+fn val_closure_sparse_orthonormalisation_within_1pc_of_every_step() {
+    use insloop_core::ins::ORTHONORMALISE_EVERY;
+    assert!(
+        ORTHONORMALISE_EVERY > 1,
+        "the test compares two different paths"
+    );
+    let mut results = Vec::new();
+    for (name, spec) in [
+        ("cruise 1 h", CRUISE_1H.to_string()),
+        ("S-turns 30 min", s_turns()),
+        ("stationary 1 h", STATIONARY_1H.to_string()),
+    ] {
+        let data = generate(&spec, 100.0);
+        let v = VerticalChannel::Inertial;
+        let alg = Algorithm::Increments;
+        let (every, worst_every) =
+            run_with(&data, alg, v, true, |ins| ins.orthonormalise_every = 1);
+        let (sparse, _) = run_with(&data, alg, v, true, |ins| {
+            assert_eq!(ins.orthonormalise_every, ORTHONORMALISE_EVERY)
+        });
+        let diff = every
+            .iter()
+            .zip(&sparse)
+            .map(|(a, b)| (a.east_m - b.east_m).hypot(a.north_m - b.north_m))
+            .fold(0.0f64, f64::max);
+        eprintln!(
+            "{name}: max horizontal {worst_every:.6e} m every step; every \
+             {ORTHONORMALISE_EVERY} differs by {diff:.3e} m"
+        );
+        results.push((name, diff, worst_every));
+    }
+    for (name, diff, worst_every) in results {
+        let bound = if worst_every < 1e-4 {
+            1e-7
+        } else {
+            0.01 * worst_every
+        };
+        assert!(diff <= bound, "{name}: {diff} m (error {worst_every} m)");
     }
 }

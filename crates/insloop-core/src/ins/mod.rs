@@ -167,6 +167,14 @@ pub(crate) fn nav_rates(
     }
 }
 
+/// Increments steps between re-orthonormalisations of C_nb. Each step
+/// multiplies C_nb by two rotation matrices (`dcm_from_rotvec`, orthonormal
+/// to a few ε), so ‖CᵀC − I‖ grows by rounding only, as a random walk of a
+/// few ε a step: over 10 steps ~1e-15, which the symmetric correction then
+/// removes (it converges quadratically). Navigation results move at rounding
+/// level (the fidelity tests named at [`Ins::orthonormalise_every`]).
+pub const ORTHONORMALISE_EVERY: u32 = 10;
+
 /// The SINS: a navigation state advanced one IMU interval at a time.
 #[derive(Clone, Debug)]
 pub struct Ins {
@@ -176,6 +184,14 @@ pub struct Ins {
     /// sin φ, cos φ from libm at every evaluation instead of from the
     /// anchor ([`lat_sin_cos`]; for the tests that compare the two).
     pub exact_trig: bool,
+    /// The increments algorithm re-orthonormalises C_nb every this many
+    /// steps (1: every step, the reference of the fidelity tests
+    /// `val_closure_sparse_orthonormalisation_within_1pc_of_every_step` in
+    /// tests/ins_closure.rs and `val_schuler_sparse_orthonormalisation_…` in
+    /// tests/ins_analytic.rs); the seed's additive update, every step always.
+    pub orthonormalise_every: u32,
+    /// Increments steps since the last re-orthonormalisation.
+    since_orthonormal: u32,
     state: NavState,
     inc: increments::IncrementMemory,
     /// sin φ, cos φ at the last evaluation of the seed's equations.
@@ -195,6 +211,8 @@ impl Ins {
             algorithm,
             vertical,
             exact_trig: false,
+            orthonormalise_every: ORTHONORMALISE_EVERY,
+            since_orthonormal: 0,
             state: init,
             inc: increments::IncrementMemory::new(&init),
             trig: SinCosAnchor::default(),
@@ -256,6 +274,7 @@ impl Ins {
             }
         }
         self.apply_vertical();
+        self.orthonormalise_after(self.algorithm);
     }
 
     /// Advance over one interval from the increments Δθ = ∫ω_ib^b dt and
@@ -275,6 +294,7 @@ impl Ins {
             }
         }
         self.apply_vertical();
+        self.orthonormalise_after(self.algorithm);
     }
 
     #[inline]
@@ -285,6 +305,20 @@ impl Ins {
                 self.state.alt_m = self.vref.alt_m;
                 self.state.v_n.z = self.vref.v_up_m_s;
             }
+        }
+    }
+
+    /// Re-orthonormalise C_nb after a step of `alg`: the seed's additive
+    /// update every step, the increments' product of rotations every
+    /// [`Ins::orthonormalise_every`] steps.
+    #[inline]
+    fn orthonormalise_after(&mut self, alg: Algorithm) {
+        if alg == Algorithm::Increments {
+            self.since_orthonormal += 1;
+            if self.since_orthonormal < self.orthonormalise_every {
+                return;
+            }
+            self.since_orthonormal = 0;
         }
         self.state.c_nb = orthonormalise(&self.state.c_nb);
     }

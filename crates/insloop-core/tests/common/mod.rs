@@ -35,9 +35,23 @@ pub fn run_trig(
     use_increments: bool,
     exact_trig: bool,
 ) -> (Vec<NavError>, f64) {
+    run_with(data, alg, vertical, use_increments, |ins| {
+        ins.exact_trig = exact_trig
+    })
+}
+
+/// [`run`] with the SINS's switches set by `configure` before the first step
+/// (the exact reference paths of the fidelity tests).
+pub fn run_with(
+    data: &IdealImuData,
+    alg: Algorithm,
+    vertical: VerticalChannel,
+    use_increments: bool,
+    configure: impl Fn(&mut Ins),
+) -> (Vec<NavError>, f64) {
     let earth = Earth::krasovsky();
     let mut ins = Ins::new(earth, data.truth[0], alg, vertical);
-    ins.exact_trig = exact_trig;
+    configure(&mut ins);
     let mut errs = Vec::with_capacity(data.len());
     errs.push(NavError::default());
     let mut worst: f64 = 0.0;
