@@ -461,11 +461,16 @@ impl Flight {
     fn check(&mut self) {
         let t = self.aircraft.t_s;
         let s = &self.aircraft.state;
-        let finite = s.lat.is_finite()
-            && s.alt_m.is_finite()
-            && s.v_n.iter().all(|v| v.is_finite())
-            && s.q_nb.iter().all(|v| v.is_finite())
-            && s.omega_ib_b.iter().all(|v| v.is_finite());
+        // A finite sum has finite terms (NaN and ±∞ propagate through +), so
+        // the element-wise test runs only when the sum is not (a NaN or an
+        // overflow) — as `nav::runaway` does.
+        let sum = s.lat + s.alt_m + s.v_n.sum() + s.q_nb.sum() + s.omega_ib_b.sum();
+        let finite = sum.is_finite()
+            || (s.lat.is_finite()
+                && s.alt_m.is_finite()
+                && s.v_n.iter().all(|v| v.is_finite())
+                && s.q_nb.iter().all(|v| v.is_finite())
+                && s.omega_ib_b.iter().all(|v| v.is_finite()));
         if !finite || s.omega_ib_b.amax() > 50.0 || s.v_n.amax() > 1000.0 {
             self.status = FlightStatus::Diverged(Divergence {
                 t_s: t,
