@@ -14,7 +14,7 @@
 //! which is second-order accurate and costs one evaluation per step.
 
 use super::{lat_sin_cos, NavState};
-use crate::attitude::{dcm_from_rotvec, skew, M3, V3};
+use crate::attitude::{dcm_from_rotvec, V3};
 use crate::earth::Earth;
 use crate::near::SinCosAnchor;
 
@@ -72,7 +72,7 @@ pub fn step(
         dv + 0.5 * alpha.cross(dv) + (m.dtheta_prev.cross(dv) + m.dv_prev.cross(dtheta)) / 12.0;
 
     // Velocity.
-    let dv_sf_n = (M3::identity() - 0.5 * skew(&zeta)) * (s.c_nb * dv_sf_b);
+    let dv_sf_n = rotate_half_zeta(&zeta, &(s.c_nb * dv_sf_b));
     let dv_cor = (V3::new(0.0, 0.0, -g) - (2.0 * w_ie + w_en).cross(&v_m)) * dt;
     let v1 = v0 + dv_sf_n + dv_cor;
 
@@ -96,4 +96,43 @@ pub fn step(
     m.lat_prev = lat0;
     m.alt_prev = alt0;
     m.v_prev = v0;
+}
+
+/// (I − ½[ζ×]) u written out: the unit diagonal and the ±½ζ entries without
+/// forming the matrix; the products and sums are the matrix expression's
+/// (nalgebra's column order: (m₀u₀ + m₁u₁) + m₂u₂), so the same bits
+/// (`rotate_half_zeta_is_the_matrix_expression`).
+#[inline]
+fn rotate_half_zeta(zeta: &V3, u: &V3) -> V3 {
+    let h = 0.5 * zeta;
+    V3::new(
+        (u.x + h.z * u.y) - h.y * u.z,
+        (u.y - h.z * u.x) + h.x * u.z,
+        (h.y * u.x - h.x * u.y) + u.z,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::attitude::{skew, M3};
+    use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn rotate_half_zeta_is_the_matrix_expression(
+            z in proptest::array::uniform3(-1.0f64..1.0), scale in -12i32..-2,
+            u in proptest::array::uniform3(-50.0f64..50.0)
+        ) {
+            // ζ from 1e-12 to 1e-3 rad (a step's navigation-frame rotation
+            // is ~1e-6 rad), Δv of a step and beyond.
+            let zeta = V3::from(z) * 10f64.powi(scale);
+            let u = V3::from(u);
+            let expr = (M3::identity() - 0.5 * skew(&zeta)) * u;
+            let got = rotate_half_zeta(&zeta, &u);
+            for (g, e) in got.iter().zip(expr.iter()) {
+                prop_assert_eq!(g.to_bits(), e.to_bits(), "{} vs {}", g, e);
+            }
+        }
+    }
 }
