@@ -184,7 +184,7 @@ impl Sim {
             // 5. Navigator: compensation + SINS, then the measurements.
             self.navigator.propagate(&sample, th.temp_meas_c);
             self.navigator.aid(&meas);
-            self.accumulate(&dth_true, &dv_true, &th.perturbation, th.temp_meas_c);
+            self.accumulate(&rates, &th.perturbation, th.temp_meas_c);
             if let Some(reason) = runaway(self.navigator.state()) {
                 // The flight's clock, as the rows are stamped (k·dt and the
                 // accumulated clock part by rounding over a long flight).
@@ -227,14 +227,14 @@ impl Sim {
 
     /// Error channels: what reached the SINS minus the ideal input, and the
     /// temperature-induced part of it (after compensation when it is on).
+    /// `true_rates`: the ideal (ω_ib^b, f_b) of the interval, Δθ/Δt and Δv/Δt.
     #[inline]
-    fn accumulate(&mut self, dth: &V3, dv: &V3, pert: &SensorPerturbation, t_meas: f64) {
-        let dt = self.dt;
-        let (w_true, f_true) = (dth / dt, dv / dt);
+    fn accumulate(&mut self, true_rates: &(V3, V3), pert: &SensorPerturbation, t_meas: f64) {
+        let (w_true, f_true) = true_rates;
         let (w, f) = self.navigator.rates();
         let (gt, at) = self
             .navigator
-            .thermal_residual(t_meas, &w_true, &f_true, pert);
+            .thermal_residual(t_meas, w_true, f_true, pert);
         let s = &mut self.sums;
         s.n += 1;
         s.gyro += w - w_true;
