@@ -32,7 +32,7 @@ use crate::aircraft::propulsion::Propeller;
 use crate::aircraft::{Airframe, Trim};
 use crate::earth::wrap_pi;
 use crate::error::{Error, Result};
-use crate::near::Atan2Anchor;
+use crate::near::{AsinRatioAnchor, Atan2Anchor};
 use serde::{Deserialize, Serialize};
 
 /// Autopilot design parameters (scenario key `autopilot`).
@@ -182,7 +182,8 @@ pub struct Autopilot {
     r_lp: f64,
     washout_gain: f64,
     started: bool,
-    /// Anchors of the roll and course atan2 (`crate::near`).
+    /// Anchors of the pitch asin and the roll and course atan2 (`crate::near`).
+    pitch_asin: AsinRatioAnchor,
     roll_atan2: Atan2Anchor,
     course_atan2: Atan2Anchor,
     /// Last commanded roll and pitch (for logging and tests), rad.
@@ -307,6 +308,7 @@ impl Autopilot {
             i_v: 0.0,
             r_lp: 0.0,
             started: false,
+            pitch_asin: AsinRatioAnchor::default(),
             roll_atan2: Atan2Anchor::default(),
             course_atan2: Atan2Anchor::default(),
             washout_gain: 1.0 - (-cfg.yaw_washout_rad_s * dt_s).exp(),
@@ -328,16 +330,27 @@ impl Autopilot {
         u
     }
 
+    /// Pitch θ = asin(c₂₀) and roll γ = atan2(−c₂₁, −c₂₂) of c_nb (row 2
+    /// holds the Up components of the body axes), both from their anchors
+    /// (`crate::near`; within a few ε of libm). Body x = (c₀₀, c₁₀, c₂₀) is a
+    /// unit vector, so θ = asin(y/r) with y = c₂₀, h = √(c₀₀² + c₁₀²) = cos θ
+    /// and r = 1.
+    #[inline]
+    fn pitch_roll(&mut self, c: &crate::attitude::M3) -> (f64, f64) {
+        let h = (c[(0, 0)] * c[(0, 0)] + c[(1, 0)] * c[(1, 0)]).sqrt();
+        let pitch = self.pitch_asin.asin_ratio(c[(2, 0)], h, 1.0);
+        let roll = self.roll_atan2.atan2(-c[(2, 1)], -c[(2, 2)]);
+        (pitch, roll)
+    }
+
     /// One control step: navigation in, actuator commands out.
     #[inline]
     pub fn step(&mut self, input: &NavInput, cmd: &AutopilotCommand) -> Controls {
-        let g = &self.gains;
-        let dt = self.dt_s;
         // Roll and pitch only (DESIGN.md §3 Euler angles; heading is not needed):
         // row 2 of c_nb holds the Up components of the body axes.
-        let c = &input.nav.c_nb;
-        let pitch = c[(2, 0)].clamp(-1.0, 1.0).asin();
-        let roll = self.roll_atan2.atan2(-c[(2, 1)], -c[(2, 2)]);
+        let (pitch, roll) = self.pitch_roll(&input.nav.c_nb);
+        let g = &self.gains;
+        let dt = self.dt_s;
         let v = &input.nav.v_n;
         let course = self.course_atan2.atan2(v.x, v.y);
         let (p, q, r) = (input.omega_b.x, input.omega_b.y, input.omega_b.z);
@@ -423,5 +436,29 @@ impl Autopilot {
             rudder: dr.clamp(-self.limits.rudder, self.limits.rudder),
             throttle: dt_cmd,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::attitude::{c_nb_from_euler, Euler};
+
+    #[test]
+    fn anchored_pitch_and_roll_are_libm_within_a_few_eps() {
+        // A pitching and rolling manoeuvre far beyond the anchors' ranges
+        // (refreshed many times), at 100 Hz: pitch within 4 ε of asin(c₂₀),
+        // roll within 4 ε of atan2(−c₂₁, −c₂₂), at every step.
+        let flight = crate::flight::Flight::new(&Default::default(), 1, 0).unwrap();
+        let mut ap = flight.autopilot;
+        let (mut wp, mut wr) = (0f64, 0f64);
+        for k in 0..60_000 {
+            let t = f64::from(k) * 0.01;
+            let e = Euler::new(0.3 * t, 0.6 * (0.05 * t).sin(), 1.2 * (0.07 * t).sin());
+            let c = c_nb_from_euler(&e);
+            let (p, r) = ap.pitch_roll(&c);
+            wp = wp.max((p - c[(2, 0)].asin()).abs() / f64::EPSILON);
+            wr = wr.max((r - (-c[(2, 1)]).atan2(-c[(2, 2)])).abs() / f64::EPSILON);
+        }
+        assert!(wp <= 4.0 && wr <= 4.0, "pitch {wp} ε, roll {wr} ε");
     }
 }
