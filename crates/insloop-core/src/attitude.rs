@@ -93,7 +93,9 @@ pub fn euler_from_c_nb(c_nb: &M3) -> Euler {
 /// Wrap an angle to [0, 2π).
 #[inline]
 pub fn wrap_2pi(x: f64) -> f64 {
-    let y = x.rem_euclid(2.0 * PI);
+    // x.rem_euclid(2π) without the fmod call near the range, same bits
+    // (`near::rem_euclid_near`).
+    let y = crate::near::rem_euclid_near(x, 2.0 * PI);
     if y >= 2.0 * PI {
         0.0
     } else {
