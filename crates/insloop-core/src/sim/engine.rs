@@ -13,7 +13,7 @@
 //! integrated), the rest are samples.
 
 use super::channels::{self, Row};
-use super::output::{RunOutput, RunStatus};
+use super::output::{RunOutput, RunStatus, StagedOutput};
 use super::scenario::{FilterKind, NavSource, Scenario};
 use crate::attitude::{c_nb_from_euler, euler_from_c_nb, Euler, V3};
 use crate::earth::Earth;
@@ -141,7 +141,7 @@ impl Sim {
         if self.navigator.aiding().is_some() {
             names.extend(channels::FILTER_CHANNELS.iter().map(|c| c.name));
         }
-        let mut out = RunOutput::new(names, self.steps / self.every + 2);
+        let mut out = StagedOutput::new(names, self.steps / self.every + 2);
         // The thermal stage's state at t = 0 for the first row. Row 0 has no
         // sensor interval behind it: it is held back until the first interval
         // is done and takes its errors (a backward hold), so every row is finite.
@@ -161,11 +161,10 @@ impl Sim {
             // 3. Aiding sensors read the truth at t_k.
             let meas = self.sensors.step(k as u64, &self.sensor_truth(th.temp_c));
             if !status.is_ok() {
-                out.status = Some(flight_status(&status));
                 push_first(&mut first, &mut out);
                 let row = self.row();
                 self.push(&row, &mut out);
-                return out;
+                return out.finish(flight_status(&status));
             }
             // 4. Ideal IMU: the increments of the same RK4 integration, then
             //    the IMU's errors, in the form the SINS integrates.
@@ -188,12 +187,11 @@ impl Sim {
             if let Some(reason) = runaway(self.navigator.state()) {
                 // The flight's clock, as the rows are stamped (k·dt and the
                 // accumulated clock part by rounding over a long flight).
-                out.status = Some(RunStatus::Diverged(Divergence {
+                push_first(&mut first, &mut out);
+                return out.finish(RunStatus::Diverged(Divergence {
                     t_s: self.flight.t_s(),
                     reason,
                 }));
-                push_first(&mut first, &mut out);
-                return out;
             }
             if let Some((t0, (mut r0, f0))) = first.take() {
                 set_sensor_errors(&mut r0, &means(&self.sums));
@@ -211,14 +209,13 @@ impl Sim {
                 self.push(&row, &mut out);
             }
             if k % crate::interrupt::CHECK_EVERY == 0 && crate::interrupt::requested() {
-                out.status = Some(RunStatus::Interrupted {
+                return out.finish(RunStatus::Interrupted {
                     t_s: self.flight.t_s(),
                 });
-                return out;
             }
         }
         push_first(&mut first, &mut out);
-        out.status = Some(RunStatus::Ok);
+        let mut out = out.finish(RunStatus::Ok);
         if self.with_stats {
             super::stats::append(&mut out, self.per_s);
         }
@@ -388,7 +385,7 @@ impl Sim {
         }
     }
 
-    fn push(&self, row: &FullRow, out: &mut RunOutput) {
+    fn push(&self, row: &FullRow, out: &mut StagedOutput) {
         push_values(out, self.flight.t_s(), row);
     }
 }
@@ -452,7 +449,7 @@ type FilterValues = [f64; 19];
 type FullRow = (Row, Option<FilterValues>);
 
 #[inline]
-fn push_values(out: &mut RunOutput, t_s: f64, (row, f): &FullRow) {
+fn push_values(out: &mut StagedOutput, t_s: f64, (row, f): &FullRow) {
     match f {
         None => out.push(t_s, &row.values()),
         Some(f) => {
@@ -467,7 +464,7 @@ fn push_values(out: &mut RunOutput, t_s: f64, (row, f): &FullRow) {
 }
 
 /// Push the held-back first row (t = 0) if it is still pending.
-fn push_first(first: &mut Option<(f64, FullRow)>, out: &mut RunOutput) {
+fn push_first(first: &mut Option<(f64, FullRow)>, out: &mut StagedOutput) {
     if let Some((t0, r0)) = first.take() {
         push_values(out, t0, &r0);
     }
