@@ -85,7 +85,7 @@ pub fn step(
     let lon1 = s.lon + v_avg.x * dt / ((rho2 + h_mid) * cl);
 
     // Attitude.
-    s.c_nb = dcm_from_rotvec(&(-zeta)) * s.c_nb * dcm_from_rotvec(&alpha);
+    rotate_attitude(&mut s.c_nb, &zeta, &alpha);
     s.v_n = v1;
     s.lat = lat1;
     s.lon = lon1;
@@ -96,6 +96,13 @@ pub fn step(
     m.lat_prev = lat0;
     m.alt_prev = alt0;
     m.v_prev = v0;
+}
+
+/// C_nb ← exp(−[ζ×]) C_nb exp([α×]). Out of line: the step around it then
+/// keeps fewer values live at once (fewer register spills).
+#[inline(never)]
+fn rotate_attitude(c_nb: &mut crate::attitude::M3, zeta: &V3, alpha: &V3) {
+    *c_nb = dcm_from_rotvec(&(-zeta)) * *c_nb * dcm_from_rotvec(alpha);
 }
 
 /// (I − ½[ζ×]) u written out: the unit diagonal and the ±½ζ entries without
