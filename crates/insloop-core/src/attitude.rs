@@ -174,6 +174,34 @@ pub fn dcm_from_rotvec(phi: &V3) -> M3 {
     )
 }
 
+/// Largest |φ|² for [`dcm_from_small_rotvec`]: |φ| ≤ 1e-6 rad.
+pub const SMALL_ROTVEC_MAX2: f64 = 1e-12;
+
+/// [`dcm_from_rotvec`] for |φ| ≤ 1e-6 rad (`SMALL_ROTVEC_MAX2`; the SINS's
+/// navigation-frame rotation over one step, |ω_ie + ω_en| Δt ≈ 7.7e-7 rad at
+/// 100 Hz): I + [φ×] + ½[φ×]², the coefficients sin a / a and
+/// (1 − cos a)/a² taken as 1 and ½. Left out: a²/6 [φ×] and a²/24 [φ×]²,
+/// below 1.7e-19 and 4.2e-26 on entries of order one (≤ 1e-3 ulp), a
+/// rotation-angle error of |φ|³/6 ≤ 1.7e-19 rad
+/// (`small_rotvec_is_rotvec_within_1e_3_ulp`). Otherwise the expression of
+/// [`dcm_from_rotvec`], in its order.
+#[inline]
+pub fn dcm_from_small_rotvec(phi: &V3) -> M3 {
+    let (x, y, z) = (phi.x, phi.y, phi.z);
+    let (cx, cy, cz) = (0.5 * x, 0.5 * y, 0.5 * z);
+    M3::new(
+        1.0 + (-(cz * z) + -(cy * y)),
+        -z + cy * x,
+        y + cz * x,
+        z + cx * y,
+        1.0 + (-(cz * z) + -(cx * x)),
+        -x + cz * y,
+        -y + cx * z,
+        x + cy * z,
+        1.0 + (-(cy * y) + -(cx * x)),
+    )
+}
+
 /// Body rate of b relative to n, in b, from Euler angles and their rates
 /// (ZYX sequence; Groves eq. 2.57 inverted form).
 #[inline]
@@ -240,6 +268,23 @@ mod tests {
                 prop_assert_eq!(g.to_bits(), e.to_bits(), "{} vs {}", g, e);
             }
         }
+    }
+
+    #[test]
+    fn small_rotvec_is_rotvec_within_1e_3_ulp() {
+        // Rotation vectors up to the 1e-6 rad bound, many directions: the
+        // entries of the two matrices differ by at most 2e-19 (1e-3 ulp of
+        // one), and the small form is orthonormal to rounding.
+        let mut worst = 0f64;
+        for i in 0..20_000 {
+            let t = f64::from(i);
+            let dir = V3::new((0.37 * t).sin(), (0.91 * t).cos(), (0.13 * t).sin()).normalize();
+            let phi = dir * SMALL_ROTVEC_MAX2.sqrt() * (0.5 + 0.5 * (1.7 * t).sin());
+            let (a, b) = (dcm_from_small_rotvec(&phi), dcm_from_rotvec(&phi));
+            worst = worst.max((a - b).abs().max());
+            assert!((a.transpose() * a - M3::identity()).abs().max() < 1e-15);
+        }
+        assert!(worst < 2e-19, "{worst:e}");
     }
 
     fn close(a: &M3, b: &M3, tol: f64) -> bool {

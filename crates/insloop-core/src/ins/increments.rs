@@ -14,7 +14,7 @@
 //! which is second-order accurate and costs one evaluation per step.
 
 use super::{lat_sin_cos, NavState};
-use crate::attitude::{dcm_from_rotvec, V3};
+use crate::attitude::{dcm_from_rotvec, dcm_from_small_rotvec, SMALL_ROTVEC_MAX2, V3};
 use crate::earth::Earth;
 use crate::near::SinCosAnchor;
 
@@ -102,7 +102,15 @@ pub fn step(
 /// keeps fewer values live at once (fewer register spills).
 #[inline(never)]
 fn rotate_attitude(c_nb: &mut crate::attitude::M3, zeta: &V3, alpha: &V3) {
-    *c_nb = dcm_from_rotvec(&(-zeta)) * *c_nb * dcm_from_rotvec(alpha);
+    // ζ is ~1e-6 rad a step: its rotation without the third-order terms
+    // (≤ 1e-3 ulp, `dcm_from_small_rotvec`).
+    let m_zeta = -zeta;
+    let a = if m_zeta.norm_squared() <= SMALL_ROTVEC_MAX2 {
+        dcm_from_small_rotvec(&m_zeta)
+    } else {
+        dcm_from_rotvec(&m_zeta)
+    };
+    *c_nb = a * *c_nb * dcm_from_rotvec(alpha);
 }
 
 /// (I − ½[ζ×]) u written out: the unit diagonal and the ±½ζ entries without
