@@ -122,10 +122,12 @@ fn val_stage_series_keep_closure_and_schuler_within_1_percent() {
 #[test]
 fn val_sparse_orthonormalisation_keeps_closure_and_schuler_within_1_percent() {
     use insloop_core::ins::ORTHONORMALISE_EVERY;
-    assert!(
-        ORTHONORMALISE_EVERY > 1,
-        "the test compares two different paths"
-    );
+    const {
+        assert!(
+            ORTHONORMALISE_EVERY > 1,
+            "the test compares two different paths"
+        )
+    };
     let cfg = config();
     let mut f = Flight::new(&cfg, 7, 0).unwrap();
     let earth = f.earth;

@@ -266,10 +266,12 @@ fn val_schuler_carried_trig_within_1pc_of_exact() {
 #[test]
 fn val_schuler_sparse_orthonormalisation_within_1pc_of_every_step() {
     use insloop_core::ins::ORTHONORMALISE_EVERY;
-    assert!(
-        ORTHONORMALISE_EVERY > 1,
-        "the test compares two different paths"
-    );
+    const {
+        assert!(
+            ORTHONORMALISE_EVERY > 1,
+            "the test compares two different paths"
+        )
+    };
     let earth = Earth::krasovsky();
     let (r, g, ws) = schuler(&earth);
     let (b, eps) = (1e-3, 0.01f64.to_radians() / 3600.0);

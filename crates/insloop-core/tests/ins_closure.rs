@@ -137,10 +137,12 @@ fn val_closure_carried_trig_within_1pc_of_exact() {
 #[test]
 fn val_closure_sparse_orthonormalisation_within_1pc_of_every_step() {
     use insloop_core::ins::ORTHONORMALISE_EVERY;
-    assert!(
-        ORTHONORMALISE_EVERY > 1,
-        "the test compares two different paths"
-    );
+    const {
+        assert!(
+            ORTHONORMALISE_EVERY > 1,
+            "the test compares two different paths"
+        )
+    };
     let mut results = Vec::new();
     for (name, spec) in [
         ("cruise 1 h", CRUISE_1H.to_string()),
