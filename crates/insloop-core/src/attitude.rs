@@ -73,15 +73,39 @@ pub fn c_nb_from_euler(e: &Euler) -> M3 {
 /// Euler angles from c_nb; heading in [0, 2π). At |pitch| = 90° heading and roll
 /// are not separable: roll is set to zero and the whole azimuth goes to heading.
 pub fn euler_from_c_nb(c_nb: &M3) -> Euler {
+    euler_with(c_nb, |_, y, x| y.atan2(x))
+}
+
+/// The anchors of [`euler_from_c_nb`]'s three atan2 (pitch, heading, roll;
+/// `crate::near::Atan2Anchor`), for an attitude read at a steady rate — the
+/// recorder's rows, where the angles move by a fraction of a degree from row
+/// to row and libm is called only when one has turned by more than ~1°.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct EulerAnchors([crate::near::Atan2Anchor; 3]);
+
+/// [`euler_from_c_nb`] with its atan2 from `anchors` (each within a few ε
+/// of libm's, no build-up).
+#[inline]
+pub fn euler_from_c_nb_anchored(c_nb: &M3, anchors: &mut EulerAnchors) -> Euler {
+    euler_with(c_nb, |i, y, x| anchors.0[i].atan2(y, x))
+}
+
+/// The Euler angles with `atan2(i, y, x)` for angle i (0 pitch, 1 heading,
+/// 2 roll).
+#[inline(always)]
+fn euler_with(c_nb: &M3, mut atan2: impl FnMut(usize, f64, f64) -> f64) -> Euler {
     let c = T_ENU_NED * c_nb; // c_ned_b
     let s_pitch = (-c[(2, 0)]).clamp(-1.0, 1.0);
     // Near the singularity asin loses precision; use the atan2 form instead.
-    let pitch = s_pitch.atan2((c[(0, 0)].powi(2) + c[(1, 0)].powi(2)).sqrt());
+    let pitch = atan2(0, s_pitch, (c[(0, 0)].powi(2) + c[(1, 0)].powi(2)).sqrt());
     let (heading, roll) = if (FRAC_PI_2 - pitch.abs()) > 1e-9 {
-        (c[(1, 0)].atan2(c[(0, 0)]), c[(2, 1)].atan2(c[(2, 2)]))
+        (
+            atan2(1, c[(1, 0)], c[(0, 0)]),
+            atan2(2, c[(2, 1)], c[(2, 2)]),
+        )
     } else {
         // c[(0,1)] = -sin(ψ∓γ)… with roll := 0: c01 = -sinψ, c11 = cosψ
-        ((-c[(0, 1)]).atan2(c[(1, 1)]), 0.0)
+        (atan2(1, -c[(0, 1)], c[(1, 1)]), 0.0)
     };
     Euler {
         heading: wrap_2pi(heading),
@@ -230,6 +254,36 @@ pub fn angle_diff(a: f64, b: f64) -> f64 {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    #[test]
+    fn anchored_euler_angles_are_libm_to_a_few_eps() {
+        // An attitude tumbling through every heading, pitch up to ±89.9° and
+        // roll through ±180° in steps from 1e-4 to 0.5 rad (some within an
+        // anchor's range, some far beyond it): each angle within a few ε of
+        // the libm form, heading in [0, 2π) as there.
+        let mut a = EulerAnchors::default();
+        let mut worst = 0f64;
+        for k in 0..50_000 {
+            let t = f64::from(k);
+            let step = 1e-4 * 1.2f64.powi(k % 35);
+            let e = Euler::new(
+                (t * step).sin() * 7.0,
+                1.5681 * (0.37 * t * step).sin(),
+                3.1 * (0.71 * t * step).cos(),
+            );
+            let c = c_nb_from_euler(&e);
+            let (x, y) = (euler_from_c_nb_anchored(&c, &mut a), euler_from_c_nb(&c));
+            assert!((0.0..2.0 * PI).contains(&x.heading), "{}", x.heading);
+            // Heading difference across the 0/2π seam.
+            let dh = (x.heading - y.heading).abs();
+            let dh = dh.min(2.0 * PI - dh);
+            let d = dh
+                .max((x.pitch - y.pitch).abs())
+                .max((x.roll - y.roll).abs());
+            worst = worst.max(d / f64::EPSILON);
+        }
+        assert!(worst <= 8.0, "{worst} eps");
+    }
 
     proptest! {
         #[test]

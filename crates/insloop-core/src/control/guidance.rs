@@ -206,6 +206,11 @@ pub struct Guidance {
     pub cross_track_m: f64,
     /// Anchor of the path-following atan (`crate::near`).
     path_atan: Atan2Anchor,
+    /// Anchors of the orbit's angles: course, bearing from the centre, the
+    /// radial-error atan and the roll feed-forward atan — all slowly turning
+    /// (an orbit of R = 200 m at 25 m/s turns by ~1e-3 rad a step), so libm
+    /// only every few tens of steps.
+    orbit_atans: [Atan2Anchor; 4],
 }
 
 impl Guidance {
@@ -289,6 +294,7 @@ impl Guidance {
             mode,
             cross_track_m: 0.0,
             path_atan: Atan2Anchor::default(),
+            orbit_atans: [Atan2Anchor::default(); 4],
         })
     }
 
@@ -345,13 +351,16 @@ impl Guidance {
                 }
             }
             GuidanceMode::Orbit => {
-                let course = nav.v_n.x.atan2(nav.v_n.y);
+                let [a_course, a_phi, a_radial, a_roll] = &mut self.orbit_atans;
+                let course = a_course.atan2(nav.v_n.x, nav.v_n.y);
                 let c = *self.points.last().expect("non-empty");
                 let (dn, de) = (pn - c[0], pe - c[1]);
-                let d = dn.hypot(de);
+                // √ instead of hypot: no overflow or underflow is possible at
+                // mission distances and speeds.
+                let d = (dn * dn + de * de).sqrt();
                 let rr = self.orbit_radius_m;
                 let lam = self.orbit_dir;
-                let mut phi = de.atan2(dn);
+                let mut phi = a_phi.atan2(de, dn);
                 // Unwrap ϕ near the current course (B&M Algorithm 4).
                 while phi - course < -PI {
                     phi += 2.0 * PI;
@@ -360,10 +369,11 @@ impl Guidance {
                     phi -= 2.0 * PI;
                 }
                 self.cross_track_m = d - rr;
-                let chi_c = phi + lam * (FRAC_PI_2 + (self.cfg.k_orbit * (d - rr) / rr).atan());
-                let vg = nav.v_n.x.hypot(nav.v_n.y);
+                let chi_c =
+                    phi + lam * (FRAC_PI_2 + a_radial.atan(self.cfg.k_orbit * (d - rr) / rr));
+                let vg2 = nav.v_n.x * nav.v_n.x + nav.v_n.y * nav.v_n.y;
                 let roll_ff = if (d - rr).abs() < 0.5 * rr {
-                    lam * (vg * vg / (9.80665 * rr)).atan()
+                    lam * a_roll.atan(vg2 / (9.80665 * rr))
                 } else {
                     0.0
                 };

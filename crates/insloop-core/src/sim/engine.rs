@@ -15,7 +15,9 @@
 use super::channels::{self, Row};
 use super::output::{RunOutput, RunStatus, StagedOutput};
 use super::scenario::{FilterKind, NavSource, Scenario};
-use crate::attitude::{c_nb_from_euler, euler_from_c_nb, Euler, V3};
+use crate::attitude::{
+    c_nb_from_euler, euler_from_c_nb, euler_from_c_nb_anchored, Euler, EulerAnchors, V3,
+};
 use crate::earth::Earth;
 use crate::error::Result;
 use crate::flight::{Flight, FlightStatus};
@@ -58,6 +60,8 @@ pub struct Sim {
     /// The day's ISA temperature offset, K, when a barometer reads the
     /// pressure (None: no barometer, the pressure is not computed).
     baro_isa_offset_k: Option<f64>,
+    /// The rows' Euler angles from anchored atan2 (truth, SINS).
+    euler_anchors: [EulerAnchors; 2],
 }
 
 impl Sim {
@@ -132,6 +136,7 @@ impl Sim {
                 .sensors
                 .baro
                 .map(|_| sc.flight.atmosphere.temperature_offset_k),
+            euler_anchors: Default::default(),
         })
     }
 
@@ -321,8 +326,9 @@ impl Sim {
         // |C_bn (v_n − w_n)|: the airspeed of the air data, same expression.
         let airspeed_m_s = (truth.c_nb.transpose() * (s.v_n - wind_n)).norm();
         let ins = *self.navigator.state();
-        let et = euler_from_c_nb(&truth.c_nb);
-        let ei = euler_from_c_nb(&ins.c_nb);
+        let [at, ai] = &mut self.euler_anchors;
+        let et = euler_from_c_nb_anchored(&truth.c_nb, at);
+        let ei = euler_from_c_nb_anchored(&ins.c_nb, ai);
         let er = nav_error_euler(&self.earth, &ins, &truth, &ei, &et).row_deg();
         let c = self.flight.controls();
         let cmd = self.flight.last_command;
