@@ -213,49 +213,64 @@ fn val_vertical_channel_divergence() {
     }
 }
 
-/// sin φ, cos φ carried between steps (`ins::lat_sin_cos`, anchored in `near::SinCosAnchor`) against libm at every
-/// step: the Schuler response to a north accelerometer bias and the ramp from
-/// an east gyro drift (the two tests above) move by less than 1 % of their
-/// error against the analytic formulas, at every second of the run.
-#[test]
-fn val_schuler_carried_trig_within_1pc_of_exact() {
+/// The Schuler cases of the `*_within_1pc_*` tests — a north accelerometer
+/// bias and an east gyro drift, with their analytic north errors — run by
+/// `paths` as (reference, shortcut) for (heading, Δω, Δf, seconds): from
+/// t = 300 s (before, both are near zero and their difference is rounding)
+/// the shortcut stays within 1 % of the reference's error against the formula.
+fn assert_schuler_paths_within_1pc(
+    label: &str,
+    paths: impl Fn(f64, V3, V3, usize) -> (Vec<NavError>, Vec<NavError>),
+) {
     let earth = Earth::krasovsky();
     let (r, g, ws) = schuler(&earth);
     let (b, eps) = (1e-3, 0.01f64.to_radians() / 3600.0);
-    for alg in [Algorithm::Seed, Algorithm::Increments] {
-        for (what, heading, dw, df, seconds) in [
-            ("accel bias", 0.0, V3::zeros(), V3::new(b, 0.0, 0.0), 1200),
-            (
-                "gyro drift",
-                90.0,
-                V3::new(eps, 0.0, 0.0),
-                V3::zeros(),
-                1200,
-            ),
-        ] {
-            let v = VerticalChannel::Fixed;
-            let exact = run_trig(alg, v, heading, dw, df, seconds, true);
-            let carried = run_trig(alg, v, heading, dw, df, seconds, false);
-            let model = |t: f64| {
-                if what == "accel bias" {
-                    b * r / g * (1.0 - (ws * t).cos())
-                } else {
-                    -r * eps * (t - (ws * t).sin() / ws)
-                }
-            };
-            // Error against the formula from t = 300 s (before, both are
-            // near zero and their difference is rounding).
-            let (mut worst_model, mut worst_diff) = (0.0f64, 0.0f64);
-            for t in 300..=seconds {
-                worst_model = worst_model.max((exact[t].north_m - model(t as f64)).abs());
-                worst_diff = worst_diff.max((exact[t].north_m - carried[t].north_m).abs());
+    for (what, heading, dw, df, seconds) in [
+        ("accel bias", 0.0, V3::zeros(), V3::new(b, 0.0, 0.0), 1200),
+        (
+            "gyro drift",
+            90.0,
+            V3::new(eps, 0.0, 0.0),
+            V3::zeros(),
+            1200,
+        ),
+    ] {
+        let (reference, shortcut) = paths(heading, dw, df, seconds);
+        let model = |t: f64| {
+            if what == "accel bias" {
+                b * r / g * (1.0 - (ws * t).cos())
+            } else {
+                -r * eps * (t - (ws * t).sin() / ws)
             }
-            eprintln!(
-                "{alg:?} {what}: largest |exact − formula| {worst_model:.3e} m, \
-                 |carried − exact| {worst_diff:.3e} m"
-            );
-            assert!(worst_diff <= 0.01 * worst_model, "{alg:?} {what}");
+        };
+        let (mut worst_model, mut worst_diff) = (0.0f64, 0.0f64);
+        for t in 300..=seconds {
+            worst_model = worst_model.max((reference[t].north_m - model(t as f64)).abs());
+            worst_diff = worst_diff.max((reference[t].north_m - shortcut[t].north_m).abs());
         }
+        eprintln!(
+            "{label} {what}: largest |reference − formula| {worst_model:.3e} m, \
+             |shortcut − reference| {worst_diff:.3e} m"
+        );
+        assert!(worst_diff <= 0.01 * worst_model, "{label} {what}");
+    }
+}
+
+/// sin φ, cos φ carried between steps (`ins::lat_sin_cos`, anchored in
+/// `near::SinCosAnchor`) against libm at every step: the Schuler response to
+/// a north accelerometer bias and the ramp from an east gyro drift (the two
+/// tests above) move by less than 1 % of their error against the analytic
+/// formulas, at every second of the run.
+#[test]
+fn val_schuler_carried_trig_within_1pc_of_exact() {
+    for alg in [Algorithm::Seed, Algorithm::Increments] {
+        assert_schuler_paths_within_1pc(&format!("{alg:?} carried trig"), |h, dw, df, s| {
+            let v = VerticalChannel::Fixed;
+            (
+                run_trig(alg, v, h, dw, df, s, true),
+                run_trig(alg, v, h, dw, df, s, false),
+            )
+        });
     }
 }
 
@@ -272,42 +287,12 @@ fn val_schuler_sparse_orthonormalisation_within_1pc_of_every_step() {
             "the test compares two different paths"
         )
     };
-    let earth = Earth::krasovsky();
-    let (r, g, ws) = schuler(&earth);
-    let (b, eps) = (1e-3, 0.01f64.to_radians() / 3600.0);
-    let alg = Algorithm::Increments;
-    for (what, heading, dw, df, seconds) in [
-        ("accel bias", 0.0, V3::zeros(), V3::new(b, 0.0, 0.0), 1200),
+    let label = format!("orthonormalised every {ORTHONORMALISE_EVERY}");
+    assert_schuler_paths_within_1pc(&label, |h, dw, df, s| {
+        let (alg, v) = (Algorithm::Increments, VerticalChannel::Fixed);
         (
-            "gyro drift",
-            90.0,
-            V3::new(eps, 0.0, 0.0),
-            V3::zeros(),
-            1200,
-        ),
-    ] {
-        let v = VerticalChannel::Fixed;
-        let every = run_with(alg, v, heading, dw, df, seconds, |ins| {
-            ins.orthonormalise_every = 1
-        });
-        let sparse = run_with(alg, v, heading, dw, df, seconds, |_| {});
-        let model = |t: f64| {
-            if what == "accel bias" {
-                b * r / g * (1.0 - (ws * t).cos())
-            } else {
-                -r * eps * (t - (ws * t).sin() / ws)
-            }
-        };
-        // From t = 300 s, as in `val_schuler_carried_trig_within_1pc_of_exact`.
-        let (mut worst_model, mut worst_diff) = (0.0f64, 0.0f64);
-        for t in 300..=seconds {
-            worst_model = worst_model.max((every[t].north_m - model(t as f64)).abs());
-            worst_diff = worst_diff.max((every[t].north_m - sparse[t].north_m).abs());
-        }
-        eprintln!(
-            "{what}: largest |every step − formula| {worst_model:.3e} m, \
-             |every {ORTHONORMALISE_EVERY} − every step| {worst_diff:.3e} m"
-        );
-        assert!(worst_diff <= 0.01 * worst_model, "{what}");
-    }
+            run_with(alg, v, h, dw, df, s, |ins| ins.orthonormalise_every = 1),
+            run_with(alg, v, h, dw, df, s, |_| {}),
+        )
+    });
 }
