@@ -205,7 +205,8 @@ pub const SMALL_ROTVEC_MAX2: f64 = 1e-12;
 /// navigation-frame rotation over one step, |ω_ie + ω_en| Δt ≈ 7.7e-7 rad at
 /// 100 Hz): I + [φ×] + ½[φ×]², the coefficients sin a / a and
 /// (1 − cos a)/a² taken as 1 and ½. Left out: a²/6 [φ×] and a²/24 [φ×]²,
-/// below 1.7e-19 and 4.2e-26 on entries of order one (≤ 1e-3 ulp), a
+/// below 1.7e-19 and 4.2e-26 absolute (≤ 1e-3 ulp of the order-one diagonal;
+/// relatively |φ|²/6 ≤ 1.7e-13 of the small off-diagonal entries), a
 /// rotation-angle error of |φ|³/6 ≤ 1.7e-19 rad
 /// (`small_rotvec_is_rotvec_within_1e_3_ulp`). Otherwise the expression of
 /// [`dcm_from_rotvec`], in its order.

@@ -1,13 +1,16 @@
-//! Fidelity of the derivative's shortcuts: the RK4 stages take sin/cos of
-//! the latitude, α, β and the stall blend's e^{Mα} from anchors (near.rs: a
-//! libm value plus an angle-addition series, the anchor carried from step to
-//! step) instead of calling libm, and the latitude's Earth quantities (sin/cos
-//! φ, radii, Earth rate, gravity's latitude factors) once a step at its start
-//! instead of at every stage. Over a 1 h flight in moderate turbulence the
-//! SINS closure (ideal increments from the truth) and the Schuler response to
-//! an initial velocity error must change by less than 1 % of their own size
-//! against the reference path (`RigidBody::libm_every_stage`,
-//! `RigidBody::earth_every_stage`).
+//! Fidelity of the step's shortcuts: the RK4 stages take sin/cos of the
+//! latitude, α, β and the stall blend's e^{Mα} from anchors (near.rs: a libm
+//! value plus an angle-addition series, the anchor carried from step to
+//! step) instead of calling libm, the latitude's Earth quantities (sin/cos
+//! φ, radii, Earth rate, gravity's latitude factors) once a step at the
+//! mid-step latitude instead of at every stage, and the autopilot's pitch,
+//! roll and course and the guidance's path and orbit angles from anchors
+//! too. Over a 1 h flight in moderate turbulence (a box, then the orbit about
+//! its last waypoint) the SINS closure (ideal increments from the truth) and
+//! the Schuler response to an initial velocity error must change by less
+//! than 1 % of their own size against the reference path
+//! (`RigidBody::libm_every_stage`, `RigidBody::earth_every_stage`,
+//! `Autopilot::libm_angles`, `Guidance::libm_angles`).
 
 use insloop_core::control::Waypoint;
 use insloop_core::environment::Severity;
@@ -50,6 +53,9 @@ fn fly(libm_every_stage: bool, earth_every_stage: bool, seconds: usize) -> Flown
     let mut f = Flight::new(&cfg, 7, 0).unwrap();
     f.aircraft.body.libm_every_stage = libm_every_stage;
     f.aircraft.body.earth_every_stage = earth_every_stage;
+    // The control side's anchors follow the derivative's switch.
+    f.autopilot.libm_angles = libm_every_stage;
+    f.guidance.libm_angles = libm_every_stage;
     let earth = f.earth;
     let t0 = f.truth_nav(25.0).nav;
     let mut closure = Ins::new(earth, t0, Algorithm::Increments, VerticalChannel::Inertial);
@@ -192,6 +198,13 @@ fn val_sparse_orthonormalisation_keeps_closure_and_schuler_within_1_percent() {
         closure[0], closure[1]
     );
     assert!(closure[0] > 1.0 && closure[0] < 50.0, "{}", closure[0]);
+    // Two different computations (an orthonormalisation that never ran, or
+    // ran every step, would make them equal) …
+    assert!(
+        d_closure > 0.0 || d_schuler > 0.0,
+        "every step and every {ORTHONORMALISE_EVERY} gave the same history"
+    );
+    // … that agree to 1 % of the errors.
     assert!(d_closure < 0.01 * closure[0], "{d_closure} m");
     assert!((closure[1] - closure[0]).abs() < 0.01 * closure[0]);
     assert!(peak > 100.0, "{peak} m");

@@ -132,7 +132,7 @@ fn val_closure_carried_trig_within_1pc_of_exact() {
 /// sample. Where that error is itself rounding (the 1 h cruise closes to
 /// ~2 µm against its 1 m requirement, stationary to 0), the bound is 0.1 µm
 /// instead: rounding level too. The 1 h turbulent flight of
-/// tests/flight_stages.rs (closure 14.6 m, Schuler 401 m) is the comparison
+/// tests/flight_stages.rs (closure 13.0 m, Schuler 401 m) is the comparison
 /// at realistic errors.
 #[test]
 fn val_closure_sparse_orthonormalisation_within_1pc_of_every_step() {

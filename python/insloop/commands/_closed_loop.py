@@ -126,8 +126,13 @@ def run_and_report(
     for label, sc in zip(labels, scs, strict=True):
         if label in summaries:
             # A fixed vertical channel copies the reference height: its zero
-            # height error is by construction, which the table says.
+            # height error is by construction, which the table says (unless
+            # a filter's updates move the height after the hold).
             summaries[label]["vertical_channel"] = sc.resolved["ins"]["vertical"]
+            summaries[label]["height_held"] = (
+                sc.resolved["ins"]["vertical"] == "fixed"
+                and sc.resolved.get("navigation", {}).get("filter", "none") == "none"
+            )
     _print_table(summaries, stream)
     notes, extra = list(extra_notes or []), list(extra_tables or [])
     names = list(results)
@@ -202,13 +207,13 @@ def _print_table(summaries: dict[str, dict[str, Any]], stream: Any) -> None:
     for name, s in summaries.items():
         m = s["metrics"]
         h, u, hd = (m.get(k, nan) for k in ("err_horizontal_m", "err_up_m", "err_heading_deg"))
-        alt = "held" if s.get("vertical_channel") == "fixed" else f"{u['rms']:.4g}"
+        alt = "held" if s.get("height_held") else f"{u['rms']:.4g}"
         print(
             f"{name:<{width}}  {s['status']:<{sw}}  {h['rms']:>15.4g}{h['max']:>15.4g}"
             f"{alt:>12}{hd['rms']:>19.4g}",
             file=stream,
         )
-    if any(s.get("vertical_channel") == "fixed" for s in summaries.values()):
+    if any(s.get("height_held") for s in summaries.values()):
         print(
             "(alt RMS 'held': the SINS vertical channel is fixed to the reference height,"
             ' [ins] vertical = "fixed")',

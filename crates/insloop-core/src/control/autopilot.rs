@@ -182,6 +182,9 @@ pub struct Autopilot {
     r_lp: f64,
     washout_gain: f64,
     started: bool,
+    /// Pitch, roll and course from libm instead of the anchors (the
+    /// reference path of the fidelity tests).
+    pub libm_angles: bool,
     /// Anchors of the pitch asin and the roll and course atan2 (`crate::near`).
     pitch_asin: AsinRatioAnchor,
     roll_atan2: Atan2Anchor,
@@ -308,6 +311,7 @@ impl Autopilot {
             i_v: 0.0,
             r_lp: 0.0,
             started: false,
+            libm_angles: false,
             pitch_asin: AsinRatioAnchor::default(),
             roll_atan2: Atan2Anchor::default(),
             course_atan2: Atan2Anchor::default(),
@@ -337,6 +341,12 @@ impl Autopilot {
     /// and r = 1.
     #[inline]
     fn pitch_roll(&mut self, c: &crate::attitude::M3) -> (f64, f64) {
+        if self.libm_angles {
+            return (
+                c[(2, 0)].clamp(-1.0, 1.0).asin(),
+                (-c[(2, 1)]).atan2(-c[(2, 2)]),
+            );
+        }
         let h = (c[(0, 0)] * c[(0, 0)] + c[(1, 0)] * c[(1, 0)]).sqrt();
         let pitch = self.pitch_asin.asin_ratio(c[(2, 0)], h, 1.0);
         let roll = self.roll_atan2.atan2(-c[(2, 1)], -c[(2, 2)]);
@@ -352,7 +362,11 @@ impl Autopilot {
         let g = &self.gains;
         let dt = self.dt_s;
         let v = &input.nav.v_n;
-        let course = self.course_atan2.atan2(v.x, v.y);
+        let course = if self.libm_angles {
+            v.x.atan2(v.y)
+        } else {
+            self.course_atan2.atan2(v.x, v.y)
+        };
         let (p, q, r) = (input.omega_b.x, input.omega_b.y, input.omega_b.z);
 
         // Lateral: course → roll → aileron.

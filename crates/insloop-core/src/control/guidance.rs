@@ -204,6 +204,9 @@ pub struct Guidance {
     /// Signed cross-track error of the current leg (right of the path > 0), m;
     /// radial error d − R in orbit.
     pub cross_track_m: f64,
+    /// The path-following and orbit angles from libm instead of the anchors
+    /// (the reference path of the fidelity tests).
+    pub libm_angles: bool,
     /// Anchor of the path-following atan (`crate::near`).
     path_atan: Atan2Anchor,
     /// Anchors of the orbit's angles: course, bearing from the centre, the
@@ -293,6 +296,7 @@ impl Guidance {
             hold,
             mode,
             cross_track_m: 0.0,
+            libm_angles: false,
             path_atan: Atan2Anchor::default(),
             orbit_atans: [Atan2Anchor::default(); 4],
         })
@@ -341,8 +345,13 @@ impl Guidance {
                 let e_py = -qe * (pn - r[0]) + qn * (pe - r[1]);
                 self.cross_track_m = e_py;
                 let chi_inf = self.cfg.chi_inf_deg.to_radians();
-                let chi_c = chi_q
-                    - chi_inf * (2.0 / PI) * self.path_atan.atan(self.cfg.k_path_per_m * e_py);
+                let y = self.cfg.k_path_per_m * e_py;
+                let a = if self.libm_angles {
+                    y.atan()
+                } else {
+                    self.path_atan.atan(y)
+                };
+                let chi_c = chi_q - chi_inf * (2.0 / PI) * a;
                 AutopilotCommand {
                     course: wrap_pi(chi_c),
                     altitude_m: w1[2],
@@ -351,16 +360,32 @@ impl Guidance {
                 }
             }
             GuidanceMode::Orbit => {
-                let [a_course, a_phi, a_radial, a_roll] = &mut self.orbit_atans;
-                let course = a_course.atan2(nav.v_n.x, nav.v_n.y);
+                let libm = self.libm_angles;
+                let mut anchored = |i: usize, y: f64, x: f64| {
+                    if libm {
+                        // The libm forms the orbit used before its anchors.
+                        if x == 1.0 {
+                            y.atan()
+                        } else {
+                            y.atan2(x)
+                        }
+                    } else {
+                        self.orbit_atans[i].atan2(y, x)
+                    }
+                };
+                let course = anchored(0, nav.v_n.x, nav.v_n.y);
                 let c = *self.points.last().expect("non-empty");
                 let (dn, de) = (pn - c[0], pe - c[1]);
                 // √ instead of hypot: no overflow or underflow is possible at
                 // mission distances and speeds.
-                let d = (dn * dn + de * de).sqrt();
+                let d = if libm {
+                    dn.hypot(de)
+                } else {
+                    (dn * dn + de * de).sqrt()
+                };
                 let rr = self.orbit_radius_m;
                 let lam = self.orbit_dir;
-                let mut phi = a_phi.atan2(de, dn);
+                let mut phi = anchored(1, de, dn);
                 // Unwrap ϕ near the current course (B&M Algorithm 4).
                 while phi - course < -PI {
                     phi += 2.0 * PI;
@@ -370,10 +395,14 @@ impl Guidance {
                 }
                 self.cross_track_m = d - rr;
                 let chi_c =
-                    phi + lam * (FRAC_PI_2 + a_radial.atan(self.cfg.k_orbit * (d - rr) / rr));
-                let vg2 = nav.v_n.x * nav.v_n.x + nav.v_n.y * nav.v_n.y;
+                    phi + lam * (FRAC_PI_2 + anchored(2, self.cfg.k_orbit * (d - rr) / rr, 1.0));
+                let vg2 = if libm {
+                    nav.v_n.x.hypot(nav.v_n.y).powi(2)
+                } else {
+                    nav.v_n.x * nav.v_n.x + nav.v_n.y * nav.v_n.y
+                };
                 let roll_ff = if (d - rr).abs() < 0.5 * rr {
-                    lam * a_roll.atan(vg2 / (9.80665 * rr))
+                    lam * anchored(3, vg2 / (9.80665 * rr), 1.0)
                 } else {
                     0.0
                 };
@@ -390,5 +419,65 @@ impl Guidance {
     /// The internal point list (start first): (north_m, east_m, alt_m, airspeed_m_s).
     pub fn points(&self) -> &[[f64; 4]] {
         &self.points
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::attitude::{M3, V3};
+
+    /// The orbit's anchored angles against its libm forms: an aircraft
+    /// circling the last waypoint three times at radii from 120 to 280 m
+    /// (course through every direction, across the ±π cut) gets the same
+    /// commands within a few ε (course, roll feed-forward), and the same
+    /// radial error.
+    #[test]
+    fn orbit_anchors_are_libm_within_a_few_eps() {
+        let earth = Earth::wgs84();
+        let start = NavState {
+            lat: 55.75f64.to_radians(),
+            lon: 37.62f64.to_radians(),
+            alt_m: 400.0,
+            v_n: V3::new(0.0, 25.0, 0.0),
+            c_nb: M3::identity(),
+        };
+        let mission = MissionConfig {
+            waypoints: vec![Waypoint::ne(10.0, 0.0, 400.0, 25.0)],
+            ..MissionConfig::default()
+        };
+        let hold = AutopilotCommand {
+            course: 0.0,
+            altitude_m: 400.0,
+            airspeed_m_s: 25.0,
+            roll_ff: 0.0,
+        };
+        let mut libm = Guidance::new(&mission, &earth, &start, hold).unwrap();
+        libm.libm_angles = true;
+        let mut anchored = Guidance::new(&mission, &earth, &start, hold).unwrap();
+        let (m_lat, m_lon) = libm.m_per_rad;
+        let (mut worst, mut orbit_steps) = (0f64, 0);
+        for k in 0..30_000 {
+            // 3 turns at 100 Hz, the radius swinging about 200 m.
+            let th = 2.0 * PI * 3.0 * f64::from(k) / 30_000.0;
+            let r = 200.0 + 80.0 * (5.0 * th).sin();
+            let (n, e) = (r * th.cos(), r * th.sin());
+            let nav = NavState {
+                lat: start.lat + n / m_lat,
+                lon: start.lon + e / m_lon,
+                v_n: V3::new(25.0 * th.cos(), -25.0 * th.sin(), 0.0),
+                ..start
+            };
+            let (a, b) = (libm.step(&nav), anchored.step(&nav));
+            assert_eq!(libm.mode, anchored.mode);
+            if libm.mode == GuidanceMode::Orbit {
+                orbit_steps += 1;
+                let dc = wrap_pi(a.course - b.course).abs();
+                worst = worst.max(dc.max((a.roll_ff - b.roll_ff).abs()) / f64::EPSILON);
+                assert!((libm.cross_track_m - anchored.cross_track_m).abs() < 1e-12);
+            }
+        }
+        assert!(orbit_steps > 29_000, "{orbit_steps} steps in the orbit");
+        assert!(worst <= 16.0, "{worst} eps");
     }
 }

@@ -289,6 +289,10 @@ impl Triad {
     /// `extra` is the per-step (s, b).
     #[inline(always)]
     fn corrupt(&mut self, x: &V3, f_s: &V3, extra: &SensorError) -> V3 {
+        // The flags were worked out at construction from fields that stay
+        // as built (documented read-only); a later write would be ignored.
+        debug_assert_eq!(self.has_cross, self.cross.iter().any(|c| *c != 0.0));
+        debug_assert_eq!(self.has_g, self.g_sensitivity.iter().any(|g| *g != 0.0));
         // What each sensing axis picks up; the channel gain scales all of it.
         let u = if self.has_cross {
             x + self.cross * x
@@ -421,6 +425,7 @@ impl Imu {
 
     #[inline]
     fn corrupt_rates(&mut self, omega_ib_b: &V3, f_b: &V3, pert: &SensorPerturbation) -> (V3, V3) {
+        debug_assert_eq!(self.installed_off_axis, self.c_sb != M3::identity());
         let (w_s, f_s) = if self.installed_off_axis {
             (self.c_sb * omega_ib_b, self.c_sb * f_b)
         } else {

@@ -168,8 +168,9 @@ pub(crate) fn nav_rates(
 }
 
 /// Increments steps between re-orthonormalisations of C_nb. Each step
-/// multiplies C_nb by two rotation matrices (`dcm_from_rotvec`, orthonormal
-/// to a few ε), so ‖CᵀC − I‖ grows by rounding only, as a random walk of a
+/// multiplies C_nb by two rotation matrices (`dcm_from_rotvec` for the body,
+/// orthonormal to a few ε; `dcm_from_small_rotvec` for the navigation frame,
+/// orthonormal to O(|ζ|⁴) ≈ 1e-24), so ‖CᵀC − I‖ grows by rounding only, as a random walk of a
 /// few ε a step: over 10 steps ~1e-15, which the symmetric correction then
 /// removes (it converges quadratically). Navigation results move at rounding
 /// level (the fidelity tests named at [`Ins::orthonormalise_every`]).
