@@ -6,24 +6,13 @@
 //! (default 10); EARTH an Earth-model name (default `krasovsky`). Prints the
 //! wall time and the bits of the last state, so two builds can be compared.
 
+#[path = "../tests/common/trajectories.rs"]
+mod trajectories;
+
 use insloop_core::earth::Earth;
 use insloop_core::ins::{Algorithm, VerticalChannel};
 use insloop_core::replay::{replay, ImuLog, ReplayOptions};
 use insloop_core::trajectory::{Trajectory, TrajectorySpec};
-
-fn s_turns() -> String {
-    let mut s =
-        String::from("[start]\nlat_deg = 55.0\nlon_deg = 37.0\nalt_m = 1000.0\nspeed_m_s = 50.0\n");
-    for _ in 0..12 {
-        for (b, c) in [(30.0, 2.0), (-30.0, -2.0)] {
-            s.push_str(&format!(
-                "[[segment]]\nkind = \"turn\"\nduration_s = 60.0\nbank_deg = {b}\nclimb_rate_m_s = {c}\n\
-                 [[segment]]\nkind = \"straight\"\nduration_s = 15.0\nclimb_rate_m_s = 0.0\n"
-            ));
-        }
-    }
-    s
-}
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -49,7 +38,7 @@ fn main() {
             eprintln!("{e}");
             std::process::exit(2)
         });
-    let spec = TrajectorySpec::from_toml(&s_turns()).expect("spec");
+    let spec = TrajectorySpec::from_toml(&trajectories::s_turns_climbing(12, 0.0)).expect("spec");
     let data = Trajectory::new(earth, &spec)
         .expect("trajectory")
         .generate(100.0, 4)

@@ -22,20 +22,6 @@ use insloop_core::sensors::wmm::Wmm;
 use insloop_core::sensors::Measurements;
 use insloop_core::thermal::Compensator;
 
-/// 5 min of ±30° S-turns at 50 m/s (as tests/replay_aided.rs).
-fn s_turns() -> String {
-    let mut s = String::from(
-        "[start]\nlat_deg = 55.0\nlon_deg = 37.0\nalt_m = 1000.0\nspeed_m_s = 50.0\nheading_deg = 30.0\n",
-    );
-    for _ in 0..2 {
-        s.push_str("[[segment]]\nkind = \"turn\"\nduration_s = 60.0\ntransition_s = 5.0\nbank_deg = 30.0\n");
-        s.push_str("[[segment]]\nkind = \"straight\"\nduration_s = 15.0\n");
-        s.push_str("[[segment]]\nkind = \"turn\"\nduration_s = 60.0\ntransition_s = 5.0\nbank_deg = -30.0\n");
-        s.push_str("[[segment]]\nkind = \"straight\"\nduration_s = 15.0\n");
-    }
-    s
-}
-
 fn navigator(
     earth: Earth,
     data: &insloop_core::trajectory::IdealImuData,
@@ -112,7 +98,7 @@ fn compare(earth: &Earth, a: &Navigator, b: &Navigator) -> (f64, f64) {
 
 #[test]
 fn val_fast_filter_equals_the_dense_reference_over_a_flight() {
-    let data = generate(&s_turns(), 100.0);
+    let data = generate(&common::trajectories::s_turns_level_5min(), 100.0);
     let earth = Earth::krasovsky();
     let wmm = Wmm::wmm2025();
     // Biases the filter has to estimate: gyro 30 °/h, accel 1 mg.

@@ -21,20 +21,6 @@ const RATE_HZ: f64 = 100.0;
 const DEG_H: f64 = std::f64::consts::PI / 180.0 / 3600.0;
 const UG: f64 = 9.806_65e-6;
 
-/// 20 min of ±30° S-turns with ±2 m/s climbs at 50 m/s, lat 55°.
-fn s_turns_20min() -> String {
-    let mut s = String::from(
-        "[start]\nlat_deg = 55.0\nlon_deg = 37.0\nalt_m = 1000.0\nspeed_m_s = 50.0\nheading_deg = 30.0\n",
-    );
-    for _ in 0..8 {
-        s.push_str("[[segment]]\nkind = \"turn\"\nduration_s = 60.0\ntransition_s = 5.0\nbank_deg = 30.0\nclimb_rate_m_s = 2.0\n");
-        s.push_str("[[segment]]\nkind = \"straight\"\nduration_s = 15.0\nclimb_rate_m_s = 0.0\n");
-        s.push_str("[[segment]]\nkind = \"turn\"\nduration_s = 60.0\ntransition_s = 5.0\nbank_deg = -30.0\nclimb_rate_m_s = -2.0\n");
-        s.push_str("[[segment]]\nkind = \"straight\"\nduration_s = 15.0\nclimb_rate_m_s = 0.0\n");
-    }
-    s
-}
-
 /// SINS errors (δr, δv, φ) every second, from initial error `dx0` and biases.
 fn sins_errors(
     data: &IdealImuData,
@@ -70,7 +56,7 @@ fn block_norm(x: &SVector<f64, 9>, i: usize) -> f64 {
 #[test]
 fn phi_propagation_matches_the_nonlinear_sins() {
     let earth = Earth::krasovsky();
-    let data = generate(&s_turns_20min(), RATE_HZ);
+    let data = generate(&common::trajectories::s_turns_climbing(8, 30.0), RATE_HZ);
     let dx0 = SVector::<f64, 9>::from_column_slice(&[
         30.0, -20.0, 5.0, // m
         0.05, -0.03, 0.01, // m/s
@@ -135,7 +121,7 @@ fn budget_along_the_trajectory_reproduces_the_sins_error_of_each_source() {
     // with one term for the initial attitude error and one for the
     // accelerometer bias; the SINS is run once per term.
     let earth = Earth::krasovsky();
-    let data = generate(&s_turns_20min(), RATE_HZ);
+    let data = generate(&common::trajectories::s_turns_climbing(8, 30.0), RATE_HZ);
     let model = ErrorModel::default();
     let n = model.dim();
     let phi0 = Vector3::new(3e-4, -2e-4, 1e-3);

@@ -30,21 +30,6 @@ kind = "hold"
 duration_s = 3600.0
 "#;
 
-/// S-turns with ±30° bank and ±2 m/s climbs, 30 min at 50 m/s.
-pub fn s_turns() -> String {
-    let mut s = String::from(
-        "[start]\nlat_deg = 55.0\nlon_deg = 37.0\nalt_m = 1000.0\nspeed_m_s = 50.0\nheading_deg = 0.0\n",
-    );
-    // 12 cycles of 150 s: turn right climbing, turn left descending.
-    for _ in 0..12 {
-        s.push_str("[[segment]]\nkind = \"turn\"\nduration_s = 60.0\ntransition_s = 5.0\nbank_deg = 30.0\nclimb_rate_m_s = 2.0\n");
-        s.push_str("[[segment]]\nkind = \"straight\"\nduration_s = 15.0\nclimb_rate_m_s = 0.0\n");
-        s.push_str("[[segment]]\nkind = \"turn\"\nduration_s = 60.0\ntransition_s = 5.0\nbank_deg = -30.0\nclimb_rate_m_s = -2.0\n");
-        s.push_str("[[segment]]\nkind = \"straight\"\nduration_s = 15.0\nclimb_rate_m_s = 0.0\n");
-    }
-    s
-}
-
 #[test]
 fn val_closure_stationary_1h_both_algorithms() {
     let data = generate(STATIONARY_1H, 100.0);
@@ -75,7 +60,7 @@ fn val_closure_cruise_1h_both_algorithms() {
 
 #[test]
 fn val_closure_manoeuvring_30min() {
-    let spec = s_turns();
+    let spec = common::trajectories::s_turns_climbing(12, 0.0);
     let data = generate(&spec, 100.0);
     let (_, worst_inc) = run(
         &data,
@@ -103,7 +88,10 @@ fn val_closure_manoeuvring_30min() {
 fn val_closure_carried_trig_within_1pc_of_exact() {
     for (name, spec) in [
         ("cruise 1 h", CRUISE_1H.to_string()),
-        ("S-turns 30 min", s_turns()),
+        (
+            "S-turns 30 min",
+            common::trajectories::s_turns_climbing(12, 0.0),
+        ),
         ("stationary 1 h", STATIONARY_1H.to_string()),
     ] {
         let data = generate(&spec, 100.0);
@@ -146,7 +134,10 @@ fn val_closure_sparse_orthonormalisation_within_1pc_of_every_step() {
     let mut results = Vec::new();
     for (name, spec) in [
         ("cruise 1 h", CRUISE_1H.to_string()),
-        ("S-turns 30 min", s_turns()),
+        (
+            "S-turns 30 min",
+            common::trajectories::s_turns_climbing(12, 0.0),
+        ),
         ("stationary 1 h", STATIONARY_1H.to_string()),
     ] {
         let data = generate(&spec, 100.0);

@@ -12,23 +12,9 @@ use insloop_core::replay::{replay, replay_aided, ImuLog, ReplayAiding, ReplayOpt
 use insloop_core::sensors::gnss::GnssMeasurement;
 use nalgebra::Vector3;
 
-/// 5 min of ±30° S-turns at 50 m/s.
-fn s_turns() -> String {
-    let mut s = String::from(
-        "[start]\nlat_deg = 55.0\nlon_deg = 37.0\nalt_m = 1000.0\nspeed_m_s = 50.0\nheading_deg = 30.0\n",
-    );
-    for _ in 0..2 {
-        s.push_str("[[segment]]\nkind = \"turn\"\nduration_s = 60.0\ntransition_s = 5.0\nbank_deg = 30.0\n");
-        s.push_str("[[segment]]\nkind = \"straight\"\nduration_s = 15.0\n");
-        s.push_str("[[segment]]\nkind = \"turn\"\nduration_s = 60.0\ntransition_s = 5.0\nbank_deg = -30.0\n");
-        s.push_str("[[segment]]\nkind = \"straight\"\nduration_s = 15.0\n");
-    }
-    s
-}
-
 #[test]
 fn val_aided_replay_bounds_the_error_of_a_biased_imu() {
-    let data = generate(&s_turns(), 100.0);
+    let data = generate(&common::trajectories::s_turns_level_5min(), 100.0);
     let earth = Earth::krasovsky();
     // Biases the free SINS turns into hundreds of metres in 5 min:
     // gyro 30 °/h, accel 1 mg per axis.

@@ -3,6 +3,7 @@
 
 pub mod mission;
 pub mod thermal;
+pub mod trajectories;
 
 use insloop_core::earth::Earth;
 use insloop_core::ins::{Algorithm, Ins, VerticalChannel};
