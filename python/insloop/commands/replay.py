@@ -79,6 +79,19 @@ def _check_out(path: Path) -> None:
     check_writable(path.parent)
 
 
+def sins_options(args: argparse.Namespace) -> dict:
+    """The SINS settings both replay paths (IMU file, flight log) take from
+    the command line."""
+    return {
+        "algorithm": args.algorithm,
+        "earth": args.earth,
+        "vertical": args.vertical,
+        "gravity": args.gravity,
+        "output_rate_hz": args.output_rate_hz,
+        "imu_model": getattr(args, "imu_model", None),
+    }
+
+
 def save_partial(exc: KeyboardInterrupt, out) -> int:
     """Ctrl-C during a replay: write the states computed so far to `out`
     (the exception carries them) and return the exit code; re-raise if it
@@ -134,14 +147,9 @@ def main(args: argparse.Namespace) -> int:
                 imu,
                 args.init,
                 truth=args.truth,
-                algorithm=args.algorithm,
-                earth=args.earth,
-                vertical=args.vertical,
-                output_rate_hz=args.output_rate_hz,
-                gravity=args.gravity,
                 gnss=args.gnss,
                 baro=args.baro,
-                imu_model=args.imu_model,
+                **sins_options(args),
             )
     except KeyboardInterrupt as exc:
         return save_partial(exc, out)

@@ -15,6 +15,7 @@ from ..errors import ConfigError
 def main(args: argparse.Namespace) -> int:
     from ..logs import read_log, replay_log
     from .import_ import log_kwargs
+    from .replay import save_partial, sins_options
 
     for opt in ("gnss", "baro"):
         if getattr(args, opt, None) is not None:
@@ -28,18 +29,11 @@ def main(args: argparse.Namespace) -> int:
             log,
             init=None,
             compensation=args.compensation,
-            algorithm=args.algorithm,
-            earth=args.earth,
-            vertical=args.vertical,
-            gravity=args.gravity,
-            output_rate_hz=args.output_rate_hz,
             gnss_aided=args.gnss_aided,
-            imu_model=getattr(args, "imu_model", None),
+            **sins_options(args),
         )
     except KeyboardInterrupt as exc:
         # The SINS states computed before Ctrl-C are kept, as for IMU files.
-        from .replay import save_partial
-
         return save_partial(exc, args.out)
     path = res.to_netcdf(args.out)
     ds = res.dataset
