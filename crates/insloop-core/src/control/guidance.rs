@@ -363,12 +363,7 @@ impl Guidance {
                 let libm = self.libm_angles;
                 let mut anchored = |i: usize, y: f64, x: f64| {
                     if libm {
-                        // The libm forms the orbit used before its anchors.
-                        if x == 1.0 {
-                            y.atan()
-                        } else {
-                            y.atan2(x)
-                        }
+                        y.atan2(x)
                     } else {
                         self.orbit_atans[i].atan2(y, x)
                     }
