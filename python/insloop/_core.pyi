@@ -210,9 +210,9 @@ def channels() -> list[dict[str, str]]:
 
 def scenario_resolve(text: str, source: str = "scenario") -> str: ...
 def scenario_run(text: str, source: str = "scenario", run_index: int = 0) -> dict[str, Any]:
-    """{"t_s", "channels": {name: array}, "status": "ok" | kind | "interrupted",
-    "status_text", "status_t_s"}; Ctrl-C ends the run early with status
-    "interrupted" and what was recorded."""
+    """{"t_s", "channels": {name: array}, "stats": {stat_… name: float},
+    "status": "ok" | kind | "interrupted", "status_text", "status_t_s"};
+    Ctrl-C ends the run early with status "interrupted" and what was recorded."""
 
 def scenario_json_schema() -> str: ...
 def scenario_budget(text: str, source: str = "scenario", step_s: float = 0.1) -> dict[str, Any]: ...

@@ -195,10 +195,8 @@ def run(scenario: Scenario | str | Path, run_index: int = 0, seed: int | None = 
     if np.isfinite(out["status_t_s"]):
         attrs["status_t_s"] = float(out["status_t_s"])
     channels = dict(out["channels"])
-    # Per-run sensor statistics (constant channels, for Monte Carlo averaging)
-    # are attributes of a single run.
-    for name in [k for k in channels if k.startswith("stat_")]:
-        attrs[name] = float(channels.pop(name)[0])
+    # Per-run sensor statistics (the stat_… table) are attributes of a run.
+    attrs.update({name: float(v) for name, v in out["stats"].items()})
     res = Result(make_dataset(out["t_s"], channels, attrs))
     if out["status"] == "interrupted":
         exc = KeyboardInterrupt(out["status_text"])

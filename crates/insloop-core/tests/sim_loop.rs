@@ -52,6 +52,19 @@ fn val_ideal_imu_closed_loop_is_at_closure_level() {
         let lat = out.channel("true_lat_deg").unwrap();
         let dn = (lat.iter().cloned().fold(f64::MIN, f64::max) - lat[0]).to_radians() * 6.37e6;
         assert!(dn > 1900.0, "{dn}");
+        // The sensor-error table is the run's scalars, not channels: an
+        // ideal IMU has no error, so MO, POST and SIGMA are zero (rounding
+        // of Δθ/Δt aside).
+        assert!(out.names.iter().all(|n| !n.starts_with("stat_")));
+        let names: Vec<&str> = out.stats.iter().map(|s| s.0).collect();
+        let want: Vec<&str> = insloop_core::sim::channels::STAT_CHANNELS
+            .iter()
+            .map(|c| c.name)
+            .collect();
+        assert_eq!(names, want);
+        for (name, v) in &out.stats {
+            assert!(v.abs() < 1e-9, "{source}: {name} = {v}");
+        }
     }
 }
 

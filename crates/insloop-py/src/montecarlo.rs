@@ -154,13 +154,23 @@ fn mc_run_batch<'py>(
         d.set_item("run", idx.into_pyarray(py))?;
         if let Some((_, first)) = stats.outputs.first() {
             d.set_item("t_s", first.t_s.clone().into_pyarray(py))?;
-            let names: Vec<&str> = first.names.to_vec();
-            d.set_item("names", names)?;
+            // A run's scalars (the stat_… table) as channels of their
+            // constant value, as the statistics see them.
+            let mut names: Vec<&str> = first.names.to_vec();
+            names.extend(first.stats.iter().map(|s| s.0));
+            let n_t = first.t_s.len();
             let flat: Vec<f64> = stats
                 .outputs
                 .iter()
-                .flat_map(|(_, o)| o.data.iter().flatten().copied())
+                .flat_map(|(_, o)| {
+                    let consts = o
+                        .stats
+                        .iter()
+                        .flat_map(move |s| std::iter::repeat_n(s.1, n_t));
+                    o.data.iter().flatten().copied().chain(consts)
+                })
                 .collect();
+            d.set_item("names", names)?;
             d.set_item("data", flat.into_pyarray(py))?;
         }
         Some(d)

@@ -76,5 +76,10 @@ fn scenario_run<'py>(
         ch.set_item(*name, PyArray1::from_vec(py, data))?;
     }
     d.set_item("channels", ch)?;
+    let stats = PyDict::new(py);
+    for (name, v) in &out.stats {
+        stats.set_item(*name, *v)?;
+    }
+    d.set_item("stats", stats)?;
     Ok(d)
 }

@@ -69,7 +69,7 @@ pub(crate) fn flatten(o: &RunOutput) -> Result<(Layout, Vec<f64>), (String, Stri
         return Err(("invalid_output".into(), "no output samples".into()));
     }
     let mut names: Vec<String> = o.names.iter().map(|s| s.to_string()).collect();
-    let mut values = Vec::with_capacity((names.len() + 1) * n_t);
+    let mut values = Vec::with_capacity((names.len() + o.stats.len() + 1) * n_t);
     for (name, ch) in o.names.iter().zip(&o.data) {
         if ch.len() != n_t {
             return Err((
@@ -84,6 +84,17 @@ pub(crate) fn flatten(o: &RunOutput) -> Result<(Layout, Vec<f64>), (String, Stri
             ));
         }
         values.extend_from_slice(ch);
+    }
+    // A run's scalars are channels of their constant value here.
+    for &(name, v) in &o.stats {
+        if !v.is_finite() {
+            return Err((
+                "diverged".into(),
+                format!("non-finite {name} at t = {:.2} s", o.t_s[0]),
+            ));
+        }
+        names.push(name.to_string());
+        values.resize(values.len() + n_t, v);
     }
     if let (Some(e), Some(n)) = (o.channel("err_east_m"), o.channel("err_north_m")) {
         if o.channel(HORIZONTAL).is_none() {
@@ -147,13 +158,16 @@ impl Moments {
         let mean_b = &b.mean[..mean.len()];
         let m2 = match (a_m2.is_empty(), b_m2.is_empty()) {
             (true, true) => {
-                let mut m2 = vec![0.0; mean.len()];
-                for ((m, q), &xb) in mean.iter_mut().zip(&mut m2).zip(mean_b) {
-                    let d = xb - *m;
+                // M2 is written over b's mean, each x̄_b read before its
+                // place is written (no new vector).
+                let mut m2 = b.mean;
+                m2.truncate(mean.len());
+                for (m, q) in mean.iter_mut().zip(&mut m2) {
+                    let d = *q - *m;
                     *m += d * wb;
                     *q = d * d * wab;
                 }
-                m2
+                return Moments { n, mean, m2 };
             }
             (true, false) => {
                 let mut m2 = b_m2;

@@ -60,6 +60,11 @@ pub struct RunOutput {
     pub t_s: Vec<f64>,
     pub names: Vec<&'static str>,
     pub data: Vec<Vec<f64>>,
+    /// Per-run statistics (name, value), e.g. the `stat_…` sensor-error
+    /// table ([`super::stats`]): one number each, not a channel. A Monte
+    /// Carlo treats each as a channel holding that value at every output
+    /// time (`montecarlo::stats::flatten`).
+    pub stats: Vec<(&'static str, f64)>,
     pub status: Option<RunStatus>,
 }
 
@@ -70,6 +75,7 @@ impl RunOutput {
             t_s: Vec::with_capacity(capacity),
             names,
             data,
+            stats: Vec::new(),
             status: None,
         }
     }
@@ -91,6 +97,7 @@ impl RunOutput {
     pub fn len(&self) -> usize {
         self.t_s.len()
     }
+
     pub fn is_empty(&self) -> bool {
         self.t_s.is_empty()
     }

@@ -1,6 +1,7 @@
 //! Per-run sensor-error statistics in the thesis's layout (DESIGN.md §2),
-//! appended to a run's record as constant channels `stat_…` so that a Monte
-//! Carlo averages them over runs like any other channel:
+//! appended to a run's record as the scalars `stat_…` ([`RunOutput::stats`]:
+//! a single run's attributes; a Monte Carlo averages each over runs as a
+//! channel of that constant value):
 //!
 //! - MO: mean of the non-thermal error (error − temperature-induced part);
 //! - POST: peak-to-peak range of the temperature-induced part;
@@ -19,10 +20,9 @@ fn mean(x: &[f64]) -> f64 {
     x.iter().sum::<f64>() / x.len() as f64
 }
 
-/// Append the statistics of `out` (rows per second `per_s`) as constant
-/// channels; values are NaN where the record is too short (< 2 one-second bins).
+/// Append the statistics of `out` (rows per second `per_s`) to its
+/// scalars; values are NaN where the record is too short (< 2 one-second bins).
 pub fn append(out: &mut RunOutput, per_s: usize) {
-    let n = out.len();
     let mut vals = Vec::with_capacity(STAT_CHANNELS.len());
     for (s, u) in SENSORS {
         let mut block = [[f64::NAN; 3]; 3];
@@ -54,8 +54,6 @@ pub fn append(out: &mut RunOutput, per_s: usize) {
             vals.extend_from_slice(&row);
         }
     }
-    for (ch, v) in STAT_CHANNELS.iter().zip(vals) {
-        out.names.push(ch.name);
-        out.data.push(vec![v; n]);
-    }
+    out.stats
+        .extend(STAT_CHANNELS.iter().map(|ch| ch.name).zip(vals));
 }
