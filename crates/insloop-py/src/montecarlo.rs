@@ -274,22 +274,27 @@ impl McAccumulator {
         d.set_item("names", lay.names.clone())?;
         let hist_names: Vec<String> = lay.hist.iter().map(|&c| lay.names[c].clone()).collect();
         d.set_item("hist_names", hist_names)?;
-        let flat = |v: Vec<Vec<f64>>| v.into_iter().flatten().collect::<Vec<f64>>();
+        // Sized once: collecting a flatten grows the vector by doubling
+        // (copies and fresh pages: a tenth of a second for a 20-min layout).
+        let flat = |v: Vec<Vec<f64>>| {
+            let mut out = Vec::with_capacity(v.iter().map(Vec::len).sum());
+            v.iter().for_each(|c| out.extend_from_slice(c));
+            out
+        };
         d.set_item("mean", flat(s.mean()).into_pyarray(py))?;
         d.set_item("std", flat(s.std()).into_pyarray(py))?;
         d.set_item("rms", flat(s.rms()).into_pyarray(py))?;
         d.set_item("min", flat(s.min()).into_pyarray(py))?;
         d.set_item("max", flat(s.max()).into_pyarray(py))?;
-        let mut pc = Vec::new();
+        let mut pc = Vec::with_capacity(percentiles.len() * lay.hist.len() * lay.t_s.len());
         for p in &percentiles {
             for h in 0..lay.hist.len() {
                 pc.extend(s.percentile(h, p / 100.0));
             }
         }
         d.set_item("percentiles", pc.into_pyarray(py))?;
-        let bw: Vec<f64> = (0..lay.hist.len())
-            .flat_map(|h| s.percentile_bin_width(h))
-            .collect();
+        let mut bw = Vec::with_capacity(lay.hist.len() * lay.t_s.len());
+        (0..lay.hist.len()).for_each(|h| bw.extend(s.percentile_bin_width(h)));
         d.set_item("percentile_bin_width", bw.into_pyarray(py))?;
         let runs: Vec<u64> = s.spread.finals.iter().map(|f| f.0).collect();
         let finals: Vec<f64> = s.spread.finals.iter().flat_map(|f| f.1.clone()).collect();
