@@ -113,7 +113,9 @@ fn lift_coefficient_sc(af: &Airframe, alpha: f64, sa: f64, ca: f64, k0: f64) -> 
 fn lift_coefficient_e(af: &Airframe, alpha: f64, sa: f64, ca: f64, e: f64, k0: f64) -> f64 {
     let lo = &af.longitudinal;
     let s = stall_sigma_e(e, k0);
-    (1.0 - s) * (lo.c_l_0 + lo.c_l_alpha * alpha) + s * 2.0 * alpha.signum() * sa * sa * ca
+    // sign(α) as copysign(1, α): signum's bits for every α but NaN (whose sin
+    // is NaN too), without its NaN test.
+    (1.0 - s) * (lo.c_l_0 + lo.c_l_alpha * alpha) + s * 2.0 * 1f64.copysign(alpha) * sa * sa * ca
 }
 
 /// Drag polar (B&M eq. 4.11).

@@ -179,7 +179,9 @@ impl StageAnchors {
 pub struct RigidBody {
     pub airframe: Airframe,
     pub earth: Earth,
-    pub lever_arm_b: V3,
+    lever_arm_b: V3,
+    /// `lever_arm_b` is zero (tested once, not at every stage).
+    imu_at_cm: bool,
     /// Every RK4 stage with libm's transcendentals (the reference path of the
     /// fidelity tests); off: from the anchors ([`StageAnchors`]).
     pub libm_every_stage: bool,
@@ -224,11 +226,17 @@ impl RigidBody {
             airframe,
             earth,
             lever_arm_b,
+            imu_at_cm: lever_arm_b == V3::zeros(),
             libm_every_stage: false,
             earth_every_stage: false,
             j,
             j_inv,
         }
+    }
+
+    /// The IMU's position from the centre of mass, body axes, m.
+    pub fn lever_arm_b(&self) -> V3 {
+        self.lever_arm_b
     }
 
     pub fn mass_kg(&self) -> f64 {
@@ -290,7 +298,11 @@ impl RigidBody {
         let v_e_rn = s.v_n.x / rn;
         let lon_dot = v_e_rn * e.sec_lat;
         let w_en = V3::new(-lat_dot, v_e_rn, lon_dot * e.sin_lat);
-        let omega_nb_b = s.omega_ib_b - c_bn * (w_ie + w_en);
+        // ω_ie + ω_en and 2ω_ie + ω_en without adding ω_ie's zero x
+        // component (x + 0 differs from x only for x = −0).
+        let w_in = V3::new(w_en.x, w_ie.y + w_en.y, w_ie.z + w_en.z);
+        let w_coriolis = V3::new(w_en.x, 2.0 * w_ie.y + w_en.y, 2.0 * w_ie.z + w_en.z);
+        let omega_nb_b = s.omega_ib_b - c_bn * w_in;
 
         let v_air_b = c_bn * (s.v_n - u.wind_n);
         let air = match anchors.as_deref_mut() {
@@ -307,11 +319,12 @@ impl RigidBody {
             .aero
             .forces_moments_held(&held.aero, &air, e_m_alpha, &rates_air);
         let prop = self.prop.eval_held(&held.prop, air.va);
-        let f_cm_b = (f_aero + V3::new(prop.thrust_n, 0.0, 0.0)) / self.mass;
+        // The thrust acts along body x alone (no + 0 on y and z).
+        let f_cm_b = V3::new(f_aero.x + prop.thrust_n, f_aero.y, f_aero.z) / self.mass;
         let moment_b = m_aero - V3::new(prop.torque_n_m, 0.0, 0.0);
 
         let g = e.gravity.at(s.alt_m);
-        let a_n = c_nb * f_cm_b - (2.0 * w_ie + w_en).cross(&s.v_n) - V3::new(0.0, 0.0, g);
+        let a_n = c_nb * f_cm_b - w_coriolis.cross(&s.v_n) - V3::new(0.0, 0.0, g);
         let w = s.omega_ib_b;
         let omega_dot_b = xz_symmetric_mul(
             &self.j_inv,
@@ -319,7 +332,7 @@ impl RigidBody {
         );
         let r = self.lever_arm_b;
         // An IMU at the centre of mass (the default) reads f_cm_b itself.
-        let f_imu_b = if r == V3::zeros() {
+        let f_imu_b = if self.imu_at_cm {
             f_cm_b
         } else {
             f_cm_b + omega_dot_b.cross(&r) + w.cross(&w.cross(&r))
