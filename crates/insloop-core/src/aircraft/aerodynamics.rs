@@ -76,15 +76,18 @@ fn stall_sigma_k(alpha: f64, m: f64, k0: f64) -> f64 {
     stall_sigma_e((m * alpha).exp(), k0)
 }
 
-/// σ from e = e^{Mα} and k0 = e^{Mα0}.
+/// σ from e = e^{Mα} and k0 = e^{Mα0}: eq. 4.10's numerator and
+/// denominator multiplied by e (e1 = k0/e, e2 = k0 e),
+/// σ = (e + k0 + k0 e²)/(e + k0 + k0 e² + k0² e) — one division, no
+/// cancellation (all terms positive), so within a few ulp of eq. 4.10.
 #[inline]
 fn stall_sigma_e(e: f64, k0: f64) -> f64 {
-    let e1 = k0 / e;
-    let e2 = k0 * e;
-    if !e1.is_finite() || !e2.is_finite() || e == 0.0 {
-        return 1.0; // deep stall either side: fully flat-plate
+    let n = e + k0 + k0 * (e * e);
+    let d = n + k0 * k0 * e;
+    if !d.is_finite() {
+        return 1.0; // deep stall (e² or k0 beyond the range): fully flat-plate
     }
-    (1.0 + e1 + e2) / ((1.0 + e1) * (1.0 + e2))
+    n / d
 }
 
 /// Lift coefficient with the stall blend (B&M eq. 4.9).
@@ -318,6 +321,32 @@ mod tests {
             let direct = (1.0 + e1 + e2) / ((1.0 + e1) * (1.0 + e2));
             assert!((stall_sigma(a, m, a0) - direct).abs() <= 1e-12 * direct.max(1e-300) + 1e-300);
         }
+    }
+
+    #[test]
+    fn one_division_blend_is_eq_4_10_to_a_few_ulp() {
+        // σ from e^{Mα} (one division) against B&M eq. 4.10 written out, on
+        // either side of the stall and through it (M = 50, α0 = 0.4712, the
+        // Aerosonde's): relative difference against the rounding budget.
+        let (m, a0) = (50.0f64, 0.4712f64);
+        let k0 = (m * a0).exp();
+        let mut worst = 0f64;
+        for i in -20_000..=20_000 {
+            let a = f64::from(i) * 1e-4;
+            let e1 = (-m * (a - a0)).exp();
+            let e2 = (m * (a + a0)).exp();
+            let direct = (1.0 + e1 + e2) / ((1.0 + e1) * (1.0 + e2));
+            let s = stall_sigma_e((m * a).exp(), k0);
+            // The reference's exponentials have arguments x of up to ~75,
+            // whose rounding alone moves e^x by |x| ε/2 relative: the bound
+            // is that budget plus a few ε for the arithmetic of each form.
+            let budget = (4.0 + (m * (a - a0)).abs() + (m * (a + a0)).abs()) * f64::EPSILON;
+            worst = worst.max(((s - direct) / direct).abs() / budget);
+        }
+        assert!(worst <= 1.0, "{worst} of the rounding budget");
+        assert_eq!(stall_sigma_e(0.0, k0), 1.0);
+        assert_eq!(stall_sigma_e(f64::INFINITY, k0), 1.0);
+        assert_eq!(stall_sigma_e(1e200, k0), 1.0);
     }
 
     #[test]
