@@ -80,23 +80,27 @@ impl RigidBodyState {
     }
 }
 
-/// DCM of a unit quaternion (w, x, y, z) (Groves eq. 2.34).
+/// DCM of a unit quaternion (w, x, y, z) (Groves eq. 2.34):
+/// 1 − 2(y² + z²), 2(xy − wz), … with the factor 2 taken into one factor of
+/// each product ((2x)·y = 2(xy) and 2a + 2b = 2(a + b) exactly in floating
+/// point): three doublings instead of nine, the same bits.
 #[inline]
 pub fn dcm_from_q(q: &Vector4<f64>) -> M3 {
     let (w, x, y, z) = (q[0], q[1], q[2], q[3]);
-    let (xx, yy, zz) = (x * x, y * y, z * z);
-    let (xy, xz, yz) = (x * y, x * z, y * z);
-    let (wx, wy, wz) = (w * x, w * y, w * z);
+    let (x2, y2, z2) = (x + x, y + y, z + z);
+    let (xx, yy, zz) = (x2 * x, y2 * y, z2 * z);
+    let (xy, xz, yz) = (x2 * y, x2 * z, y2 * z);
+    let (wx, wy, wz) = (x2 * w, y2 * w, z2 * w);
     M3::new(
-        1.0 - 2.0 * (yy + zz),
-        2.0 * (xy - wz),
-        2.0 * (xz + wy),
-        2.0 * (xy + wz),
-        1.0 - 2.0 * (xx + zz),
-        2.0 * (yz - wx),
-        2.0 * (xz - wy),
-        2.0 * (yz + wx),
-        1.0 - 2.0 * (xx + yy),
+        1.0 - (yy + zz),
+        xy - wz,
+        xz + wy,
+        xy + wz,
+        1.0 - (xx + zz),
+        yz - wx,
+        xz - wy,
+        yz + wx,
+        1.0 - (xx + yy),
     )
 }
 
@@ -525,6 +529,45 @@ impl RigidBodyState {
             v_n: self.v_n + ds.v_n * c,
             q_nb: self.q_nb + ds.q_nb * c,
             omega_ib_b: self.omega_ib_b + ds.omega_ib_b * c,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dcm_from_q_is_groves_2_34_bit_for_bit() {
+        // Groves eq. 2.34 as printed (every product doubled afterwards)
+        // against the form with the doublings folded into one factor.
+        let textbook = |q: &Vector4<f64>| {
+            let (w, x, y, z) = (q[0], q[1], q[2], q[3]);
+            M3::new(
+                1.0 - 2.0 * (y * y + z * z),
+                2.0 * (x * y - w * z),
+                2.0 * (x * z + w * y),
+                2.0 * (x * y + w * z),
+                1.0 - 2.0 * (x * x + z * z),
+                2.0 * (y * z - w * x),
+                2.0 * (x * z - w * y),
+                2.0 * (y * z + w * x),
+                1.0 - 2.0 * (x * x + y * y),
+            )
+        };
+        for k in 0..20_000 {
+            let t = f64::from(k);
+            let q = Vector4::new(
+                (0.37 * t).sin(),
+                (1.13 * t + 0.5).cos(),
+                (0.71 * t + 1.0).sin(),
+                (2.03 * t).cos() * 1e-3_f64.powf((k % 5) as f64),
+            )
+            .normalize();
+            let (a, b) = (dcm_from_q(&q), textbook(&q));
+            for (u, v) in a.iter().zip(b.iter()) {
+                assert_eq!(u.to_bits(), v.to_bits(), "q = {q:?}");
+            }
         }
     }
 }
