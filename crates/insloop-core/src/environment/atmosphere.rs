@@ -256,21 +256,26 @@ impl Isa {
 /// The pressure at heights near that of its last powf/exp evaluation (the
 /// anchor H0, P0 = P(H0)), for the per-step environment, whose height moves by
 /// centimetres a step. In a gradient layer (eq. 33a)
-/// P(H) = P0 (1 + x)^{−n}, x = L (H − H0)/T(H0), n = g0 M0/(R* L),
-/// evaluated as P0 e^y, y = −n ln(1 + x); in the isothermal layer (eq. 33b)
-/// y = −g0 M0 (H − H0)/(R* T_b). ln(1 + x) and e^y − 1 are Maclaurin series
-/// while |x| ≤ 2e-4 and |y| ≤ 1.1e-3 (about ±9 m): the first omitted terms
-/// are < 1e-19 of the kept ones, so P is within a few ulp of the direct
-/// formula; farther away the direct formula is evaluated and becomes the
-/// new anchor, so errors never accumulate.
+/// P(H) = P0 (1 + x)^p, x = L (H − H0)/T(H0), p = −g0 M0/(R* L), whose
+/// binomial series is Σ_j C(p, j) x^j; in the isothermal layer (eq. 33b)
+/// P = P0 e^y, y = −g0 M0 (H − H0)/(R* T_b), Σ_j y^j/j!. Either is a
+/// polynomial in ΔH = H − H0 whose coefficients a_j = P0 C(p, j) (L/T0)^j
+/// (or P0 (y/ΔH)^j/j!) are formed at the anchor, so a step evaluates
+/// P0 + ΔH (a1 + ΔH (a2 + … + ΔH a5)) — five products and sums. Its range is
+/// |x| ≤ 2e-4 and |p x| (= |y|) ≤ 1.1e-3 (about ±7–9 m in the troposphere
+/// and the tropopause layer, ±1 m at 20–32 km where p = −34): there the
+/// j-th term is below (|p x| + j|x|)^j/j!, so the first omitted one (j = 6)
+/// is < 4e-19 of P and P is within a few ulp of the direct formula; farther
+/// away the direct formula is evaluated and becomes the new anchor, so errors
+/// never accumulate.
 #[derive(Clone, Copy, Debug)]
 pub struct PressureAnchor {
     h0: f64,
     p0: f64,
-    /// x (or y, isothermal) per metre of ΔH.
-    k_dh: f64,
-    /// −g0 M0/(R* L): y per unit ln(1 + x).
-    k_ln: f64,
+    /// a1 … a5 of the polynomial in ΔH (Pa/m^j).
+    a: [f64; 5],
+    /// Largest |ΔH| of the series, m.
+    dh_max: f64,
     /// Base height of the anchor's layer (NaN: no anchor yet).
     layer_h_b: f64,
 }
@@ -280,68 +285,56 @@ impl Default for PressureAnchor {
         Self {
             h0: f64::NAN,
             p0: f64::NAN,
-            k_dh: f64::NAN,
-            k_ln: f64::NAN,
+            a: [f64::NAN; 5],
+            dh_max: f64::NAN,
             layer_h_b: f64::NAN,
         }
     }
 }
 
-/// Largest |x| of the ln(1 + x) series.
-const LN1P_MAX: f64 = 2e-4;
-/// Largest |y| of the e^y series.
-const EXPM1_MAX: f64 = 1.1e-3;
+/// Largest |x| = |L ΔH/T0| of the binomial series.
+const X_MAX: f64 = 2e-4;
+/// Largest |y| = |p x| (or the isothermal exponent) of the series.
+const Y_MAX: f64 = 1.1e-3;
 
 impl PressureAnchor {
     #[inline]
     fn pressure(&mut self, layer: &Layer, h: f64) -> f64 {
-        if layer.h_b == self.layer_h_b {
-            let dh = h - self.h0;
-            // y = ln(P/P0): the factors 1/T0 and −g0 M0/(R* L) are the
-            // anchor's (`k_dh`, `k_ln`), so the step multiplies only.
-            let y = if layer.lapse == 0.0 {
-                self.k_dh * dh
-            } else {
-                let x = self.k_dh * dh;
-                if x.abs() <= LN1P_MAX {
-                    // ln(1 + x) to x⁵.
-                    let ln1p =
-                        x * (1.0 - x * (0.5 - x * (1.0 / 3.0 - x * (0.25 - x * (1.0 / 5.0)))));
-                    self.k_ln * ln1p
-                } else {
-                    f64::INFINITY
-                }
-            };
-            if y.abs() <= EXPM1_MAX {
-                // e^y − 1 to y⁶.
-                let em1 = y
-                    * (1.0
-                        + y * 0.5
-                            * (1.0
-                                + y * (1.0 / 3.0)
-                                    * (1.0
-                                        + y * 0.25
-                                            * (1.0 + y * (1.0 / 5.0) * (1.0 + y * (1.0 / 6.0))))));
-                return self.p0 + self.p0 * em1;
-            }
+        let dh = h - self.h0;
+        // A NaN anchor fails both tests.
+        if layer.h_b == self.layer_h_b && dh.abs() <= self.dh_max {
+            let a = &self.a;
+            return self.p0 + dh * (a[0] + dh * (a[1] + dh * (a[2] + dh * (a[3] + dh * a[4]))));
         }
         let p = layer.pressure(h);
         let t0 = layer.temperature(h);
+        // x per metre and the exponent p (gradient), or y per metre
+        // (isothermal); the j-th coefficient's factor c_j: C(p, j) k^j or
+        // k^j/j!, from c_{j+1} = c_j k (p − j)/(j + 1) or c_j k/(j + 1).
+        let (k, pow, dh_max) = if layer.lapse == 0.0 {
+            let k = -G0 / (R_AIR * t0);
+            (k, None, Y_MAX / k.abs())
+        } else {
+            let k = layer.lapse / t0;
+            let pow = -G0 / (R_AIR * layer.lapse);
+            (k, Some(pow), (X_MAX / k.abs()).min(Y_MAX / (pow * k).abs()))
+        };
+        let mut a = [0.0; 5];
+        let mut c = 1.0;
+        for (j, aj) in a.iter_mut().enumerate() {
+            let jf = j as f64;
+            c *= match pow {
+                Some(pow) => k * (pow - jf) / (jf + 1.0),
+                None => k / (jf + 1.0),
+            };
+            *aj = p * c;
+        }
         *self = Self {
             h0: h,
             p0: p,
+            a,
+            dh_max,
             layer_h_b: layer.h_b,
-            // Isothermal: y = −g0 M0 ΔH/(R* T_b); gradient: x = L ΔH/T0.
-            k_dh: if layer.lapse == 0.0 {
-                -G0 / (R_AIR * t0)
-            } else {
-                layer.lapse / t0
-            },
-            k_ln: if layer.lapse == 0.0 {
-                0.0
-            } else {
-                -G0 / (R_AIR * layer.lapse)
-            },
         };
         p
     }
