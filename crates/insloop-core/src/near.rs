@@ -22,9 +22,11 @@ const SIN_COS_MAX: f64 = 1e-3;
 /// Largest |t| for the atan and asin series: the omitted term t¹¹/11 is
 /// < 2e-18 of t there.
 const ATAN_ASIN_MAX: f64 = 0.02;
-/// Largest |y| for the exp series: the omitted term y¹¹/11! is < 3e-19
-/// there (the stall blend's M = 50/rad makes y = M Δα ~ 0.05 in gusts).
-const EXP_MAX: f64 = 0.1;
+/// Largest |y| for the exp series: the omitted term y¹²/12! is < 9e-18
+/// there (the stall blend's M = 50/rad makes y = M Δα ~ 0.1 from one step
+/// to the next in moderate turbulence, whose vertical gust moves α by a few
+/// mrad a step).
+const EXP_MAX: f64 = 0.2;
 
 /// (sin x, cos x) from (sin x0, cos x0):
 /// sin(x0 + d) = s0 + (c0 sin d − s0 (1 − cos d)),
@@ -217,9 +219,9 @@ impl Atan2Anchor {
 #[inline]
 fn exp_near(x: f64, x0: f64, e0: f64) -> f64 {
     let y = x - x0;
-    // e^y = Σ y^k/k!, k ≤ 10, by Estrin's scheme (pairs, then powers
-    // y², y⁴, y⁸): a short dependency chain instead of ten nested steps.
-    const C: [f64; 11] = [
+    // e^y = Σ y^k/k!, k ≤ 11, by Estrin's scheme (pairs, then powers
+    // y², y⁴, y⁸): a short dependency chain instead of eleven nested steps.
+    const C: [f64; 12] = [
         1.0,
         1.0,
         1.0 / 2.0,
@@ -231,6 +233,7 @@ fn exp_near(x: f64, x0: f64, e0: f64) -> f64 {
         1.0 / 40320.0,
         1.0 / 362_880.0,
         1.0 / 3_628_800.0,
+        1.0 / 39_916_800.0,
     ];
     let y2 = y * y;
     let y4 = y2 * y2;
@@ -239,8 +242,9 @@ fn exp_near(x: f64, x0: f64, e0: f64) -> f64 {
     let p23 = C[2] + C[3] * y;
     let p45 = C[4] + C[5] * y;
     let p67 = C[6] + C[7] * y;
-    let p8_10 = C[8] + C[9] * y + C[10] * y2;
-    let p = (p01 + y2 * p23) + y4 * (p45 + y2 * p67) + y8 * p8_10;
+    let p89 = C[8] + C[9] * y;
+    let p10_11 = C[10] + C[11] * y;
+    let p = (p01 + y2 * p23) + y4 * (p45 + y2 * p67) + y8 * (p89 + y2 * p10_11);
     e0 * p
 }
 
