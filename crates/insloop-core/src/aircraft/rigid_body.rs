@@ -157,16 +157,21 @@ impl StageAnchors {
         let va = v.norm();
         let uw = (v.x * v.x + v.z * v.z).sqrt();
         let alpha = self.alpha.atan2(v.z, v.x);
-        let (sin_alpha, cos_alpha) = if uw > 0.0 {
-            let inv = 1.0 / uw;
-            (v.z * inv, v.x * inv)
-        } else {
-            (0.0, 1.0)
+        let beta = |a: &mut Self| {
+            if va > 1e-9 {
+                a.beta.asin_ratio(v.y, uw, va)
+            } else {
+                0.0
+            }
         };
-        let beta = if va > 1e-9 {
-            self.beta.asin_ratio(v.y, uw, va)
+        // β inside both arms: as a separate `if` the compiler forms both
+        // (sin α, cos α) arms and selects with masks, eight instructions a
+        // stage for a case flight never meets.
+        let (sin_alpha, cos_alpha, beta) = if uw > 0.0 {
+            let inv = 1.0 / uw;
+            (v.z * inv, v.x * inv, beta(self))
         } else {
-            0.0
+            (0.0, 1.0, beta(self))
         };
         AirData {
             va,
