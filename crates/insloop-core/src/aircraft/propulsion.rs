@@ -81,14 +81,26 @@ impl Propeller {
     #[inline]
     pub fn held(&self, rho: f64, throttle: f64) -> PropHeld {
         let a = rho * self.a_rho;
+        // T = ρ t_k (c0 Ω² + c1 Ω JΩ + c2 (JΩ)²) with JΩ = j_va Va: the
+        // factors ρ t_k, j_va, j_va² taken into the coefficients once a step.
+        let (t, q) = (rho * self.t_k, rho * self.q_k);
+        let j = self.j_va;
         PropHeld {
             four_a: 4.0 * a,
             inv_2a: 1.0 / (2.0 * a),
             b_va: rho * self.b_rho,
             c_va2: rho * self.c_rho,
             c_u: self.c0 - self.c_v * (self.v_max * throttle),
-            t_k: rho * self.t_k,
-            q_k: rho * self.q_k,
+            thrust: [
+                t * self.c_t[0],
+                t * self.c_t[1] * j,
+                t * self.c_t[2] * (j * j),
+            ],
+            torque: [
+                q * self.c_q[0],
+                q * self.c_q[1] * j,
+                q * self.c_q[2] * (j * j),
+            ],
         }
     }
 
@@ -107,13 +119,12 @@ impl Propeller {
             };
         }
         // With J = j_va Va/Ω: ρΩ²(c0 + c1 J + c2 J²) = ρ(c0 Ω² + c1 ΩJΩ + c2 (JΩ)²),
-        // JΩ = j_va Va — no division by Ω.
-        let jo = self.j_va * va;
-        let ct = omega * (self.c_t[0] * omega + self.c_t[1] * jo) + self.c_t[2] * jo * jo;
-        let cq = omega * (self.c_q[0] * omega + self.c_q[1] * jo) + self.c_q[2] * jo * jo;
+        // JΩ = j_va Va — no division by Ω; the constant factors are in `h`.
+        let va2 = va * va;
+        let (t, q) = (&h.thrust, &h.torque);
         PropOutput {
-            thrust_n: h.t_k * ct,
-            torque_n_m: h.q_k * cq,
+            thrust_n: omega * (t[0] * omega + t[1] * va) + t[2] * va2,
+            torque_n_m: omega * (q[0] * omega + q[1] * va) + q[2] * va2,
             omega_rad_s: omega,
         }
     }
@@ -132,9 +143,10 @@ pub struct PropHeld {
     c_va2: f64,
     /// K_Q i0 − K_Q V_in/R.
     c_u: f64,
-    /// ρ D⁴/(2π)², ρ D⁵/(2π)²: T = t_k Ω² C_T, Q = q_k Ω² C_Q.
-    t_k: f64,
-    q_k: f64,
+    /// T = Ω (T0 Ω + T1 Va) + T2 Va², T_i = ρ D⁴/(2π)² C_Ti j_va^i
+    /// (j_va = 2π/D), and likewise Q with ρ D⁵/(2π)² C_Qi j_va^i.
+    thrust: [f64; 3],
+    torque: [f64; 3],
 }
 
 #[cfg(test)]
