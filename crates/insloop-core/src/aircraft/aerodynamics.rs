@@ -135,22 +135,63 @@ pub fn drag_coefficient(af: &Airframe, alpha: f64) -> f64 {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Aerodynamics {
     pub airframe: Airframe,
+    derived: Derived,
+}
+
+/// The model's constants derived from the airframe once.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Derived {
     /// e^{M α0} of the stall blend.
     k0: f64,
     /// 1/(π e AR) of the drag polar.
     k_ind: f64,
+    /// The rate derivatives times the half span or chord of their
+    /// non-dimensional rate (b p/(2Va) = (b/2)·p/Va …), and the moment
+    /// derivatives times the span or chord of their moment (L = q̄S b C_ℓ …):
+    /// each term is then one product with p/Va, β, … (B&M eqs. 4.12–4.16).
+    l_q: f64,
+    d_q: f64,
+    y_p: f64,
+    y_r: f64,
+    ell_beta: f64,
+    ell_p: f64,
+    ell_r: f64,
+    m_alpha: f64,
+    m_q: f64,
+    n_beta: f64,
+    n_p: f64,
+    n_r: f64,
+}
+
+impl Derived {
+    fn new(af: &Airframe) -> Self {
+        let lo = &af.longitudinal;
+        let la = &af.lateral;
+        let (b, c) = (af.geometry.wingspan_m, af.geometry.chord_m);
+        let (hb, hc) = (0.5 * b, 0.5 * c);
+        Self {
+            k0: (lo.stall_blend_m * lo.stall_alpha0_rad).exp(),
+            k_ind: induced_drag_factor(af),
+            l_q: lo.c_l_q * hc,
+            d_q: lo.c_d_q * hc,
+            y_p: la.c_y_p * hb,
+            y_r: la.c_y_r * hb,
+            ell_beta: la.c_ell_beta * b,
+            ell_p: la.c_ell_p * hb * b,
+            ell_r: la.c_ell_r * hb * b,
+            m_alpha: lo.c_m_alpha * c,
+            m_q: lo.c_m_q * hc * c,
+            n_beta: la.c_n_beta * b,
+            n_p: la.c_n_p * hb * b,
+            n_r: la.c_n_r * hb * b,
+        }
+    }
 }
 
 impl Aerodynamics {
     pub fn new(airframe: Airframe) -> Self {
-        let lo = &airframe.longitudinal;
-        let k0 = (lo.stall_blend_m * lo.stall_alpha0_rad).exp();
-        let k_ind = induced_drag_factor(&airframe);
-        Self {
-            airframe,
-            k0,
-            k_ind,
-        }
+        let derived = Derived::new(&airframe);
+        Self { airframe, derived }
     }
 
     /// Aerodynamic force (N) and moment (N·m) in body axes.
@@ -176,15 +217,7 @@ impl Aerodynamics {
         e_m_alpha: f64,
         rates_b: &V3,
     ) -> (V3, V3) {
-        forces_moments_k(
-            &self.airframe,
-            self.k0,
-            self.k_ind,
-            e_m_alpha,
-            held,
-            air,
-            rates_b,
-        )
+        forces_moments_k(&self.airframe, &self.derived, e_m_alpha, held, air, rates_b)
     }
 
     /// The stall blend's steepness M, 1/rad.
@@ -203,11 +236,9 @@ pub fn forces_moments(
     rates_b: &V3,
     u: &Controls,
 ) -> (V3, V3) {
-    let lo = &af.longitudinal;
-    let k0 = (lo.stall_blend_m * lo.stall_alpha0_rad).exp();
-    let e = (lo.stall_blend_m * air.alpha).exp();
+    let e = (af.longitudinal.stall_blend_m * air.alpha).exp();
     let held = AeroHeld::new(af, rho, u);
-    forces_moments_k(af, k0, induced_drag_factor(af), e, &held, air, rates_b)
+    forces_moments_k(af, &Derived::new(af), e, &held, air, rates_b)
 }
 
 /// The terms of the model that stay fixed while the density and the controls
@@ -223,11 +254,11 @@ pub struct AeroHeld {
     c_d: f64,
     /// C_Y0 + C_Yδa δa + C_Yδr δr.
     c_y: f64,
-    /// C_ℓ0 + C_ℓδa δa + C_ℓδr δr.
+    /// b (C_ℓ0 + C_ℓδa δa + C_ℓδr δr).
     c_ell: f64,
-    /// C_m0 + C_mδe δe.
+    /// c (C_m0 + C_mδe δe).
     c_m: f64,
-    /// C_n0 + C_nδa δa + C_nδr δr.
+    /// b (C_n0 + C_nδa δa + C_nδr δr).
     c_n: f64,
 }
 
@@ -236,14 +267,15 @@ impl AeroHeld {
     pub fn new(af: &Airframe, rho: f64, u: &Controls) -> Self {
         let lo = &af.longitudinal;
         let la = &af.lateral;
+        let (b, c) = (af.geometry.wingspan_m, af.geometry.chord_m);
         Self {
             half_rho_s: 0.5 * rho * af.geometry.wing_area_m2,
             c_l: lo.c_l_delta_e * u.elevator,
             c_d: lo.c_d_p + lo.c_d_delta_e * u.elevator,
             c_y: la.c_y_0 + la.c_y_delta_a * u.aileron + la.c_y_delta_r * u.rudder,
-            c_ell: la.c_ell_0 + la.c_ell_delta_a * u.aileron + la.c_ell_delta_r * u.rudder,
-            c_m: lo.c_m_0 + lo.c_m_delta_e * u.elevator,
-            c_n: la.c_n_0 + la.c_n_delta_a * u.aileron + la.c_n_delta_r * u.rudder,
+            c_ell: (la.c_ell_0 + la.c_ell_delta_a * u.aileron + la.c_ell_delta_r * u.rudder) * b,
+            c_m: (lo.c_m_0 + lo.c_m_delta_e * u.elevator) * c,
+            c_n: (la.c_n_0 + la.c_n_delta_a * u.aileron + la.c_n_delta_r * u.rudder) * b,
         }
     }
 }
@@ -255,14 +287,12 @@ fn induced_drag_factor(af: &Airframe) -> f64 {
     1.0 / (std::f64::consts::PI * g.oswald * ar)
 }
 
-// Inlined into the RK4 stage: a call would pass eight arguments through
+// Inlined into the RK4 stage: a call would pass its arguments through
 // memory four times a step.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 fn forces_moments_k(
     af: &Airframe,
-    k0: f64,
-    k_ind: f64,
+    d: &Derived,
     e_m_alpha: f64,
     held: &AeroHeld,
     air: &AirData,
@@ -270,31 +300,28 @@ fn forces_moments_k(
 ) -> (V3, V3) {
     let va = air.va.max(0.1); // the non-dimensional rates need Va > 0
     let qbar_s = held.half_rho_s * air.va * air.va;
-    let b = af.geometry.wingspan_m;
-    let c = af.geometry.chord_m;
     let lo = &af.longitudinal;
     let la = &af.lateral;
-    let (p, q, r) = (rates_b.x, rates_b.y, rates_b.z);
-    // One division for the three non-dimensional rates.
-    let half_inv_va = 0.5 / va;
-    let qn = c * q * half_inv_va;
-    let pn = b * p * half_inv_va;
-    let rn = b * r * half_inv_va;
+    // One division for the three rates over Va (the half span and chord
+    // of b p/(2Va) … are in the derivatives, `Derived`).
+    let inv_va = 1.0 / va;
+    let (p, q, r) = (rates_b.x * inv_va, rates_b.y * inv_va, rates_b.z * inv_va);
     let alpha = air.alpha;
     let beta = air.beta;
     let (sa, ca) = (air.sin_alpha, air.cos_alpha);
-    // The control and constant parts of each coefficient come from `held`.
+    // The control and constant parts of each coefficient come from `held`
+    // (those of the moments times b or c, like the derivatives in `d`).
     let lift =
-        qbar_s * (lift_coefficient_e(af, alpha, sa, ca, e_m_alpha, k0) + lo.c_l_q * qn + held.c_l);
+        qbar_s * (lift_coefficient_e(af, alpha, sa, ca, e_m_alpha, d.k0) + d.l_q * q + held.c_l);
     // The drag polar (`drag_coefficient`) with 1/(π e AR) precomputed.
     let cl_lin = lo.c_l_0 + lo.c_l_alpha * alpha;
-    let drag = qbar_s * (held.c_d + cl_lin * cl_lin * k_ind + lo.c_d_q * qn);
+    let drag = qbar_s * (held.c_d + cl_lin * cl_lin * d.k_ind + d.d_q * q);
     let fx = -drag * ca + lift * sa;
     let fz = -drag * sa - lift * ca;
-    let fy = qbar_s * (held.c_y + la.c_y_beta * beta + la.c_y_p * pn + la.c_y_r * rn);
-    let l = qbar_s * b * (held.c_ell + la.c_ell_beta * beta + la.c_ell_p * pn + la.c_ell_r * rn);
-    let m = qbar_s * c * (held.c_m + lo.c_m_alpha * alpha + lo.c_m_q * qn);
-    let n = qbar_s * b * (held.c_n + la.c_n_beta * beta + la.c_n_p * pn + la.c_n_r * rn);
+    let fy = qbar_s * (held.c_y + la.c_y_beta * beta + d.y_p * p + d.y_r * r);
+    let l = qbar_s * (held.c_ell + d.ell_beta * beta + d.ell_p * p + d.ell_r * r);
+    let m = qbar_s * (held.c_m + d.m_alpha * alpha + d.m_q * q);
+    let n = qbar_s * (held.c_n + d.n_beta * beta + d.n_p * p + d.n_r * r);
     (V3::new(fx, fy, fz), V3::new(l, m, n))
 }
 
