@@ -200,6 +200,8 @@ pub struct RigidBody {
     /// over its stages (height and velocity terms stay those of each stage).
     pub earth_every_stage: bool,
     mass: f64,
+    /// 1/m: f = F/m as a product (within an ulp of the quotient).
+    inv_mass: f64,
     j: M3,
     j_inv: M3,
     prop: Propeller,
@@ -232,6 +234,7 @@ impl RigidBody {
             prop: Propeller::new(&airframe.propulsion),
             aero: Aerodynamics::new(airframe.clone()),
             mass: m.mass_kg,
+            inv_mass: 1.0 / m.mass_kg,
             airframe,
             earth,
             lever_arm_b,
@@ -329,7 +332,7 @@ impl RigidBody {
             .forces_moments_held(&held.aero, &air, e_m_alpha, &rates_air);
         let prop = self.prop.eval_held(&held.prop, air.va);
         // The thrust acts along body x alone (no + 0 on y and z).
-        let f_cm_b = V3::new(f_aero.x + prop.thrust_n, f_aero.y, f_aero.z) / self.mass;
+        let f_cm_b = V3::new(f_aero.x + prop.thrust_n, f_aero.y, f_aero.z) * self.inv_mass;
         let moment_b = m_aero - V3::new(prop.torque_n_m, 0.0, 0.0);
 
         let g = e.gravity.at(s.alt_m);
@@ -541,6 +544,49 @@ impl RigidBodyState {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::aircraft::Controls;
+
+    #[test]
+    fn specific_force_is_force_over_mass_to_an_ulp() {
+        // f = (F_aero + T)/m (DESIGN.md §2) as the quotient, against the
+        // derivative's product with 1/m, over a spread of flight conditions.
+        let rb = RigidBody::new(Airframe::aerosonde(), Earth::krasovsky(), V3::zeros());
+        let mut worst = 0f64;
+        for k in 0..500 {
+            let x = f64::from(k);
+            let c_nb = nalgebra::Rotation3::from_euler_angles(
+                0.3 * (0.7 * x).sin(),
+                0.1 * (0.3 * x).cos(),
+                x,
+            )
+            .into_inner();
+            let v_n = V3::new(25.0 * x.cos(), 25.0 * x.sin(), (0.9 * x).sin());
+            let s = RigidBodyState::new(0.97, 0.6, 500.0, v_n, &c_nb, V3::new(0.1, -0.05, 0.02));
+            let u = StepInput {
+                controls: Controls {
+                    elevator: -0.1 + 0.0003 * x,
+                    aileron: 0.02 * (0.4 * x).sin(),
+                    rudder: 0.01,
+                    throttle: 0.4 + 0.001 * x,
+                },
+                density_kg_m3: 1.1,
+                wind_n: V3::new(3.0, -2.0, 0.5 * (0.2 * x).cos()),
+                gust_rate_b: V3::new(0.01, 0.0, -0.02),
+            };
+            let (_, _, _, aux) = rb.derivative(&s, &u);
+            let rates = aux.omega_nb_b - u.gust_rate_b;
+            let (f, _) = rb
+                .aero
+                .forces_moments(u.density_kg_m3, &aux.air, &rates, &u.controls);
+            let want = (f + V3::new(aux.prop.thrust_n, 0.0, 0.0)) / rb.mass_kg();
+            for i in 0..3 {
+                worst = worst.max((aux.f_cm_b[i] - want[i]).abs() / (f64::EPSILON * want[i].abs()));
+            }
+        }
+        // One rounding of 1/m and one of the product against one of the
+        // quotient: within 2 ulp (here in units of ε relative).
+        assert!(worst <= 2.0, "{worst} eps");
+    }
 
     #[test]
     fn dcm_from_q_is_groves_2_34_bit_for_bit() {
