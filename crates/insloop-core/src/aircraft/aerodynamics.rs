@@ -116,9 +116,12 @@ fn lift_coefficient_sc(af: &Airframe, alpha: f64, sa: f64, ca: f64, k0: f64) -> 
 fn lift_coefficient_e(af: &Airframe, alpha: f64, sa: f64, ca: f64, e: f64, k0: f64) -> f64 {
     let lo = &af.longitudinal;
     let s = stall_sigma_e(e, k0);
-    // sign(α) as copysign(1, α): signum's bits for every α but NaN (whose sin
-    // is NaN too), without its NaN test.
-    (1.0 - s) * (lo.c_l_0 + lo.c_l_alpha * alpha) + s * 2.0 * 1f64.copysign(alpha) * sa * sa * ca
+    // (1 − σ) C_lin + σ C_fp as C_lin + σ (C_fp − C_lin), the flat plate's
+    // 2 sign(α) sin²α cos α with sign(α) as copysign (signum's bits for
+    // every α but NaN, whose sin is NaN too): two products fewer.
+    let c_lin = lo.c_l_0 + lo.c_l_alpha * alpha;
+    let c_fp = 2f64.copysign(alpha) * (sa * sa) * ca;
+    c_lin + s * (c_fp - c_lin)
 }
 
 /// Drag polar (B&M eq. 4.11).
