@@ -80,23 +80,27 @@ impl RigidBodyState {
     }
 }
 
-/// DCM of a unit quaternion (w, x, y, z) (Groves eq. 2.34).
+/// DCM of a unit quaternion (w, x, y, z) (Groves eq. 2.34):
+/// 1 − 2(y² + z²), 2(xy − wz), … with the factor 2 taken into one factor of
+/// each product ((2x)·y = 2(xy) and 2a + 2b = 2(a + b) exactly in floating
+/// point): three doublings instead of nine, the same bits.
 #[inline]
 pub fn dcm_from_q(q: &Vector4<f64>) -> M3 {
     let (w, x, y, z) = (q[0], q[1], q[2], q[3]);
-    let (xx, yy, zz) = (x * x, y * y, z * z);
-    let (xy, xz, yz) = (x * y, x * z, y * z);
-    let (wx, wy, wz) = (w * x, w * y, w * z);
+    let (x2, y2, z2) = (x + x, y + y, z + z);
+    let (xx, yy, zz) = (x2 * x, y2 * y, z2 * z);
+    let (xy, xz, yz) = (x2 * y, x2 * z, y2 * z);
+    let (wx, wy, wz) = (x2 * w, y2 * w, z2 * w);
     M3::new(
-        1.0 - 2.0 * (yy + zz),
-        2.0 * (xy - wz),
-        2.0 * (xz + wy),
-        2.0 * (xy + wz),
-        1.0 - 2.0 * (xx + zz),
-        2.0 * (yz - wx),
-        2.0 * (xz - wy),
-        2.0 * (yz + wx),
-        1.0 - 2.0 * (xx + yy),
+        1.0 - (yy + zz),
+        xy - wz,
+        xz + wy,
+        xy + wz,
+        1.0 - (xx + zz),
+        yz - wx,
+        xz - wy,
+        yz + wx,
+        1.0 - (xx + yy),
     )
 }
 
@@ -153,16 +157,21 @@ impl StageAnchors {
         let va = v.norm();
         let uw = (v.x * v.x + v.z * v.z).sqrt();
         let alpha = self.alpha.atan2(v.z, v.x);
-        let (sin_alpha, cos_alpha) = if uw > 0.0 {
-            let inv = 1.0 / uw;
-            (v.z * inv, v.x * inv)
-        } else {
-            (0.0, 1.0)
+        let beta = |a: &mut Self| {
+            if va > 1e-9 {
+                a.beta.asin_ratio(v.y, uw, va)
+            } else {
+                0.0
+            }
         };
-        let beta = if va > 1e-9 {
-            self.beta.asin_ratio(v.y, uw, va)
+        // β inside both arms: as a separate `if` the compiler forms both
+        // (sin α, cos α) arms and selects with masks, eight instructions a
+        // stage for a case flight never meets.
+        let (sin_alpha, cos_alpha, beta) = if uw > 0.0 {
+            let inv = 1.0 / uw;
+            (v.z * inv, v.x * inv, beta(self))
         } else {
-            0.0
+            (0.0, 1.0, beta(self))
         };
         AirData {
             va,
@@ -179,7 +188,9 @@ impl StageAnchors {
 pub struct RigidBody {
     pub airframe: Airframe,
     pub earth: Earth,
-    pub lever_arm_b: V3,
+    lever_arm_b: V3,
+    /// `lever_arm_b` is zero (tested once, not at every stage).
+    imu_at_cm: bool,
     /// Every RK4 stage with libm's transcendentals (the reference path of the
     /// fidelity tests); off: from the anchors ([`StageAnchors`]).
     pub libm_every_stage: bool,
@@ -189,6 +200,8 @@ pub struct RigidBody {
     /// over its stages (height and velocity terms stay those of each stage).
     pub earth_every_stage: bool,
     mass: f64,
+    /// 1/m: f = F/m as a product (within an ulp of the quotient).
+    inv_mass: f64,
     j: M3,
     j_inv: M3,
     prop: Propeller,
@@ -221,14 +234,21 @@ impl RigidBody {
             prop: Propeller::new(&airframe.propulsion),
             aero: Aerodynamics::new(airframe.clone()),
             mass: m.mass_kg,
+            inv_mass: 1.0 / m.mass_kg,
             airframe,
             earth,
             lever_arm_b,
+            imu_at_cm: lever_arm_b == V3::zeros(),
             libm_every_stage: false,
             earth_every_stage: false,
             j,
             j_inv,
         }
+    }
+
+    /// The IMU's position from the centre of mass, body axes, m.
+    pub fn lever_arm_b(&self) -> V3 {
+        self.lever_arm_b
     }
 
     pub fn mass_kg(&self) -> f64 {
@@ -290,7 +310,11 @@ impl RigidBody {
         let v_e_rn = s.v_n.x / rn;
         let lon_dot = v_e_rn * e.sec_lat;
         let w_en = V3::new(-lat_dot, v_e_rn, lon_dot * e.sin_lat);
-        let omega_nb_b = s.omega_ib_b - c_bn * (w_ie + w_en);
+        // ω_ie + ω_en and 2ω_ie + ω_en without adding ω_ie's zero x
+        // component (x + 0 differs from x only for x = −0).
+        let w_in = V3::new(w_en.x, w_ie.y + w_en.y, w_ie.z + w_en.z);
+        let w_coriolis = V3::new(w_en.x, 2.0 * w_ie.y + w_en.y, 2.0 * w_ie.z + w_en.z);
+        let omega_nb_b = s.omega_ib_b - c_bn * w_in;
 
         let v_air_b = c_bn * (s.v_n - u.wind_n);
         let air = match anchors.as_deref_mut() {
@@ -307,11 +331,12 @@ impl RigidBody {
             .aero
             .forces_moments_held(&held.aero, &air, e_m_alpha, &rates_air);
         let prop = self.prop.eval_held(&held.prop, air.va);
-        let f_cm_b = (f_aero + V3::new(prop.thrust_n, 0.0, 0.0)) / self.mass;
+        // The thrust acts along body x alone (no + 0 on y and z).
+        let f_cm_b = V3::new(f_aero.x + prop.thrust_n, f_aero.y, f_aero.z) * self.inv_mass;
         let moment_b = m_aero - V3::new(prop.torque_n_m, 0.0, 0.0);
 
         let g = e.gravity.at(s.alt_m);
-        let a_n = c_nb * f_cm_b - (2.0 * w_ie + w_en).cross(&s.v_n) - V3::new(0.0, 0.0, g);
+        let a_n = c_nb * f_cm_b - w_coriolis.cross(&s.v_n) - V3::new(0.0, 0.0, g);
         let w = s.omega_ib_b;
         let omega_dot_b = xz_symmetric_mul(
             &self.j_inv,
@@ -319,7 +344,7 @@ impl RigidBody {
         );
         let r = self.lever_arm_b;
         // An IMU at the centre of mass (the default) reads f_cm_b itself.
-        let f_imu_b = if r == V3::zeros() {
+        let f_imu_b = if self.imu_at_cm {
             f_cm_b
         } else {
             f_cm_b + omega_dot_b.cross(&r) + w.cross(&w.cross(&r))
@@ -512,6 +537,88 @@ impl RigidBodyState {
             v_n: self.v_n + ds.v_n * c,
             q_nb: self.q_nb + ds.q_nb * c,
             omega_ib_b: self.omega_ib_b + ds.omega_ib_b * c,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::aircraft::Controls;
+
+    #[test]
+    fn specific_force_is_force_over_mass_to_an_ulp() {
+        // f = (F_aero + T)/m (DESIGN.md §2) as the quotient, against the
+        // derivative's product with 1/m, over a spread of flight conditions.
+        let rb = RigidBody::new(Airframe::aerosonde(), Earth::krasovsky(), V3::zeros());
+        let mut worst = 0f64;
+        for k in 0..500 {
+            let x = f64::from(k);
+            let c_nb = nalgebra::Rotation3::from_euler_angles(
+                0.3 * (0.7 * x).sin(),
+                0.1 * (0.3 * x).cos(),
+                x,
+            )
+            .into_inner();
+            let v_n = V3::new(25.0 * x.cos(), 25.0 * x.sin(), (0.9 * x).sin());
+            let s = RigidBodyState::new(0.97, 0.6, 500.0, v_n, &c_nb, V3::new(0.1, -0.05, 0.02));
+            let u = StepInput {
+                controls: Controls {
+                    elevator: -0.1 + 0.0003 * x,
+                    aileron: 0.02 * (0.4 * x).sin(),
+                    rudder: 0.01,
+                    throttle: 0.4 + 0.001 * x,
+                },
+                density_kg_m3: 1.1,
+                wind_n: V3::new(3.0, -2.0, 0.5 * (0.2 * x).cos()),
+                gust_rate_b: V3::new(0.01, 0.0, -0.02),
+            };
+            let (_, _, _, aux) = rb.derivative(&s, &u);
+            let rates = aux.omega_nb_b - u.gust_rate_b;
+            let (f, _) = rb
+                .aero
+                .forces_moments(u.density_kg_m3, &aux.air, &rates, &u.controls);
+            let want = (f + V3::new(aux.prop.thrust_n, 0.0, 0.0)) / rb.mass_kg();
+            for i in 0..3 {
+                worst = worst.max((aux.f_cm_b[i] - want[i]).abs() / (f64::EPSILON * want[i].abs()));
+            }
+        }
+        // One rounding of 1/m and one of the product against one of the
+        // quotient: within 2 ulp (here in units of ε relative).
+        assert!(worst <= 2.0, "{worst} eps");
+    }
+
+    #[test]
+    fn dcm_from_q_is_groves_2_34_bit_for_bit() {
+        // Groves eq. 2.34 as printed (every product doubled afterwards)
+        // against the form with the doublings folded into one factor.
+        let textbook = |q: &Vector4<f64>| {
+            let (w, x, y, z) = (q[0], q[1], q[2], q[3]);
+            M3::new(
+                1.0 - 2.0 * (y * y + z * z),
+                2.0 * (x * y - w * z),
+                2.0 * (x * z + w * y),
+                2.0 * (x * y + w * z),
+                1.0 - 2.0 * (x * x + z * z),
+                2.0 * (y * z - w * x),
+                2.0 * (x * z - w * y),
+                2.0 * (y * z + w * x),
+                1.0 - 2.0 * (x * x + y * y),
+            )
+        };
+        for k in 0..20_000 {
+            let t = f64::from(k);
+            let q = Vector4::new(
+                (0.37 * t).sin(),
+                (1.13 * t + 0.5).cos(),
+                (0.71 * t + 1.0).sin(),
+                (2.03 * t).cos() * 1e-3_f64.powf((k % 5) as f64),
+            )
+            .normalize();
+            let (a, b) = (dcm_from_q(&q), textbook(&q));
+            for (u, v) in a.iter().zip(b.iter()) {
+                assert_eq!(u.to_bits(), v.to_bits(), "q = {q:?}");
+            }
         }
     }
 }
