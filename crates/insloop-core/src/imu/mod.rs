@@ -58,7 +58,8 @@ use crate::attitude::{skew, M3, V3};
 use crate::error::{Error, Result};
 use crate::rng::stream;
 use noise::{
-    AxisNoise, FastNoise, FlickerBank, GaussMarkov, RandomWalk, SlowNoise, White, WhiteAr1,
+    AxisNoise, FastNoise, FlickerBank, GaussMarkov, RandomWalk, SlowNoise, TriadNoise, White,
+    WhiteAr1,
 };
 
 /// Per-step additive perturbations of the IMU errors supplied from outside the
@@ -154,7 +155,7 @@ pub struct Triad {
     lsb_rate: [f64; 3],
     lsb_inc: [f64; 3],
     residual: [f64; 3],
-    noise: [AxisNoise; 3],
+    noise: TriadNoise,
     has_g: bool,
     /// `cross` has a non-zero entry (else u = x: skipping the product of a
     /// zero matrix is exact).
@@ -275,7 +276,7 @@ impl Triad {
             lsb_rate: p.lsb_rate,
             lsb_inc: p.lsb_increment,
             residual: [0.0; 3],
-            noise,
+            noise: TriadNoise::new(noise),
             has_g: p.g_sensitivity.iter().any(|g| *g != 0.0),
             has_cross: cross.iter().any(|c| *c != 0.0),
             has_range: p.range.iter().any(|r| *r > 0.0),
@@ -299,13 +300,9 @@ impl Triad {
         } else {
             *x
         };
-        // Each axis owns its noise streams, so drawing all three first does
-        // not change any draw.
-        let n = V3::new(
-            self.noise[0].step(),
-            self.noise[1].step(),
-            self.noise[2].step(),
-        );
+        // Each axis owns its noise streams, so drawing all three first (and
+        // a block ahead, `TriadNoise`) does not change any draw.
+        let n = self.noise.step();
         let unit = SensorError {
             scale: self.scale,
             bias: self.bias,

@@ -10,14 +10,14 @@
 //! - the seed's AR(1) v(n) = C·χ(n) + d·v(n−1), started stationary
 //!   (variance C²/(1−d²)).
 
-use rand::Rng;
-use rand_distr::StandardNormal;
+use rand_distr::{Distribution, StandardNormal};
 
+use crate::attitude::V3;
 use crate::rng::{stream, StreamRng};
 
 #[inline]
 fn gauss(rng: &mut StreamRng) -> f64 {
-    rng.sample::<f64, _>(StandardNormal)
+    StandardNormal.sample(rng)
 }
 
 /// White noise with a fixed standard deviation per sample.
@@ -288,6 +288,11 @@ impl AxisNoise {
     pub fn finish(&mut self) {
         self.slow_on = self.slow.is_on();
     }
+    /// Whether any term is on (else every sample is 0).
+    pub fn is_on(&self) -> bool {
+        !matches!(self.fast, FastNoise::None) || self.slow.is_on()
+    }
+    /// The value at the current sample, then advance.
     #[inline(always)]
     pub fn step(&mut self) -> f64 {
         let v = match &mut self.fast {
@@ -301,5 +306,138 @@ impl AxisNoise {
         } else {
             v
         }
+    }
+    /// The next `out.len()` samples: the same bits as as many calls of
+    /// [`AxisNoise::step`] (each term owns its stream, so running the fast
+    /// term's recursion over the block before the slow one's changes no
+    /// draw; fast + slow is the sum `step` forms). One `match` a block, and
+    /// the draw inlined in each term's loop.
+    pub fn fill(&mut self, out: &mut [f64]) {
+        match &mut self.fast {
+            FastNoise::None => out.fill(0.0),
+            FastNoise::White(p) => out.iter_mut().for_each(|o| *o = p.step()),
+            FastNoise::Ar1(p) => out.iter_mut().for_each(|o| *o = p.step()),
+            FastNoise::WhiteAr1(p) => out.iter_mut().for_each(|o| *o = p.step()),
+        }
+        if self.slow_on {
+            out.iter_mut().for_each(|o| *o += self.slow.step());
+        }
+    }
+}
+
+/// Samples per block of [`TriadNoise`].
+pub const NOISE_BLOCK: usize = 64;
+
+/// The noise of a triad's three axes, generated [`NOISE_BLOCK`] samples
+/// ahead, one axis at a time ([`AxisNoise::fill`]). Every axis's sequence is
+/// the one its own [`AxisNoise::step`] gives (the same bits, in the same
+/// order; `triad_noise_is_the_axes_stepped`), so only the time at which a
+/// sample is computed changes: the random draw, the process's recursion and
+/// its dispatch run in one loop a block instead of once per sample and axis
+/// (most of the IMU's cost per sample was the call and state traffic
+/// around each draw). The processes' parameters are fixed at construction,
+/// so a sample computed ahead is the sample.
+#[derive(Clone, Debug)]
+pub struct TriadNoise {
+    axes: [AxisNoise; 3],
+    block: [[f64; NOISE_BLOCK]; 3],
+    /// Next sample of `block` (NOISE_BLOCK: the block is used up).
+    next: usize,
+    /// Some axis has a term on (else the noise is 0 and nothing is drawn).
+    on: bool,
+}
+
+impl TriadNoise {
+    /// The three axes, each set up ([`AxisNoise::finish`]).
+    pub fn new(axes: [AxisNoise; 3]) -> Self {
+        Self {
+            on: axes.iter().any(AxisNoise::is_on),
+            axes,
+            block: [[0.0; NOISE_BLOCK]; 3],
+            next: NOISE_BLOCK,
+        }
+    }
+    /// The axes' values at the current sample, then advance.
+    #[inline(always)]
+    pub fn step(&mut self) -> V3 {
+        if !self.on {
+            return V3::zeros();
+        }
+        if self.next >= NOISE_BLOCK {
+            self.refill();
+        }
+        let k = self.next;
+        self.next = k + 1;
+        V3::new(self.block[0][k], self.block[1][k], self.block[2][k])
+    }
+    #[inline(never)]
+    fn refill(&mut self) {
+        for (a, b) in self.axes.iter_mut().zip(self.block.iter_mut()) {
+            a.fill(b);
+        }
+        self.next = 0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Axes with every combination of terms the IMU builds: none, white,
+    /// AR(1), white + AR(1), each with and without slow terms held over a
+    /// few samples.
+    fn axes(seed: u64) -> Vec<AxisNoise> {
+        let mut out = Vec::new();
+        for (j, fast) in (0..4).enumerate() {
+            for slow in [false, true] {
+                let s = |name: &str| stream(seed, j as u64, name);
+                let mut a = AxisNoise {
+                    fast: match fast {
+                        0 => FastNoise::None,
+                        1 => FastNoise::White(White::new(0.3, s("white"))),
+                        2 => FastNoise::Ar1(GaussMarkov::from_ar1(0.2, 0.9, s("ar1"))),
+                        _ => FastNoise::WhiteAr1(WhiteAr1::new(0.3, 0.2, 0.9, s("white_ar1"))),
+                    },
+                    ..Default::default()
+                };
+                if slow {
+                    a.slow = SlowNoise::new(3);
+                    a.slow.flicker = Some(FlickerBank::new(1e-3, 50.0, 0.03, seed, 7, "bi"));
+                    a.slow.gm = Some(GaussMarkov::from_sigma_tau(0.1, 5.0, 0.03, s("gm")));
+                    a.slow.rw = Some(RandomWalk::new(0.01, 0.03, s("rw")));
+                }
+                a.finish();
+                out.push(a);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn triad_noise_is_the_axes_stepped() {
+        // Over several blocks (and a partial one), every axis's sample is
+        // bit for bit the one its own `step` gives.
+        let all = axes(11);
+        for w in all.chunks(3).chain(std::iter::once(&all[..3])) {
+            let mut reference: Vec<AxisNoise> = w.to_vec();
+            while reference.len() < 3 {
+                reference.push(AxisNoise::default());
+            }
+            let mut t = TriadNoise::new([
+                reference[0].clone(),
+                reference[1].clone(),
+                reference[2].clone(),
+            ]);
+            for k in 0..(3 * NOISE_BLOCK + 5) {
+                let got = t.step();
+                for (i, r) in reference.iter_mut().enumerate() {
+                    let e = r.step();
+                    assert_eq!(got[i].to_bits(), e.to_bits(), "axis {i} sample {k}");
+                }
+            }
+        }
+        // Nothing on: zeros, nothing drawn.
+        let mut off = TriadNoise::new(Default::default());
+        assert_eq!(off.step(), V3::zeros());
     }
 }
