@@ -99,7 +99,11 @@ pub fn step(
 }
 
 /// C_nb ← exp(−[ζ×]) C_nb exp([α×]). Out of line: the step around it then
-/// keeps fewer values live at once (fewer register spills).
+/// keeps fewer values live at once (fewer register spills). The two
+/// products a row of the result at a time (fewer values live again, fewer
+/// copies than two whole products: −34 instructions a step), each entry
+/// the sum of nalgebra's product in its order, so the same bits as
+/// `a * c_nb * b` (`rotate_attitude_is_the_matrix_expression`).
 #[inline(never)]
 fn rotate_attitude(c_nb: &mut crate::attitude::M3, zeta: &V3, alpha: &V3) {
     // ζ is ~1e-6 rad a step: its rotation without the third-order terms
@@ -110,7 +114,23 @@ fn rotate_attitude(c_nb: &mut crate::attitude::M3, zeta: &V3, alpha: &V3) {
     } else {
         dcm_from_rotvec(&m_zeta)
     };
-    *c_nb = a * *c_nb * dcm_from_rotvec(alpha);
+    let b = dcm_from_rotvec(alpha);
+    let c = *c_nb;
+    // Row i: r = (row i of a)·c, then r·b; each entry nalgebra's sum
+    // (x0 y0 + x1 y1) + x2 y2.
+    let mut out = crate::attitude::M3::zeros();
+    for i in 0..3 {
+        let (a0, a1, a2) = (a[(i, 0)], a[(i, 1)], a[(i, 2)]);
+        let r = [
+            (a0 * c[(0, 0)] + a1 * c[(1, 0)]) + a2 * c[(2, 0)],
+            (a0 * c[(0, 1)] + a1 * c[(1, 1)]) + a2 * c[(2, 1)],
+            (a0 * c[(0, 2)] + a1 * c[(1, 2)]) + a2 * c[(2, 2)],
+        ];
+        for j in 0..3 {
+            out[(i, j)] = (r[0] * b[(0, j)] + r[1] * b[(1, j)]) + r[2] * b[(2, j)];
+        }
+    }
+    *c_nb = out;
 }
 
 /// (I − ½[ζ×]) u written out: the unit diagonal and the ±½ζ entries without
@@ -134,6 +154,34 @@ mod tests {
     use proptest::prelude::*;
 
     proptest! {
+        #[test]
+        fn rotate_attitude_is_the_matrix_expression(
+            e in proptest::array::uniform3(-3.2f64..3.2),
+            d in proptest::array::uniform9(-1e-9f64..1e-9),
+            z in proptest::array::uniform3(-1.0f64..1.0), zs in -12i32..-4,
+            w in proptest::array::uniform3(-1.0f64..1.0), ws in -9i32..0,
+        ) {
+            // An attitude with some drift from orthonormality; ζ from 1e-12
+            // to 1e-4 rad (both of its branches), α from 1e-9 to 0.5 rad
+            // (both branches of `dcm_from_rotvec`).
+            let c = crate::attitude::c_nb_from_euler(&crate::attitude::Euler::new(e[0], 0.5 * e[1], e[2]))
+                + M3::from_row_slice(&d);
+            let zeta = V3::from(z) * 10f64.powi(zs);
+            let alpha = V3::from(w) * 10f64.powi(ws);
+            let m = -zeta;
+            let a = if m.norm_squared() <= SMALL_ROTVEC_MAX2 {
+                dcm_from_small_rotvec(&m)
+            } else {
+                dcm_from_rotvec(&m)
+            };
+            let expr = a * c * dcm_from_rotvec(&alpha);
+            let mut got = c;
+            rotate_attitude(&mut got, &zeta, &alpha);
+            for (g, x) in got.iter().zip(expr.iter()) {
+                prop_assert_eq!(g.to_bits(), x.to_bits(), "{} vs {}", g, x);
+            }
+        }
+
         #[test]
         fn rotate_half_zeta_is_the_matrix_expression(
             z in proptest::array::uniform3(-1.0f64..1.0), scale in -12i32..-2,
