@@ -14,9 +14,10 @@
 //! which is second-order accurate and costs one evaluation per step.
 
 use super::{lat_sin_cos, NavState};
-use crate::attitude::{dcm_from_rotvec, dcm_from_small_rotvec, SMALL_ROTVEC_MAX2, V3};
+use crate::attitude::{dcm_from_rotvec, M3, SMALL_ROTVEC_MAX2, V3};
 use crate::earth::Earth;
 use crate::near::SinCosAnchor;
+use wide::f64x2;
 
 #[derive(Clone, Copy, Debug)]
 pub struct IncrementMemory {
@@ -100,37 +101,85 @@ pub fn step(
 
 /// C_nb ← exp(−[ζ×]) C_nb exp([α×]). Out of line: the step around it then
 /// keeps fewer values live at once (fewer register spills). The two
-/// products a row of the result at a time (fewer values live again, fewer
-/// copies than two whole products: −34 instructions a step), each entry
-/// the sum of nalgebra's product in its order, so the same bits as
+/// products on columns held as two-lane vectors (`Cols`, rows 0–1 in one
+/// lane pair), exp(−[ζ×]) built straight into that form: nalgebra's
+/// generic product compiled to about twice the instructions (shuffles and
+/// copies). Each entry is nalgebra's sum in its order, so the same bits as
 /// `a * c_nb * b` (`rotate_attitude_is_the_matrix_expression`).
 #[inline(never)]
-fn rotate_attitude(c_nb: &mut crate::attitude::M3, zeta: &V3, alpha: &V3) {
+fn rotate_attitude(c_nb: &mut M3, zeta: &V3, alpha: &V3) {
     // ζ is ~1e-6 rad a step: its rotation without the third-order terms
     // (≤ 1e-3 ulp, `dcm_from_small_rotvec`).
     let m_zeta = -zeta;
     let a = if m_zeta.norm_squared() <= SMALL_ROTVEC_MAX2 {
-        dcm_from_small_rotvec(&m_zeta)
+        Cols::small_rotvec(&m_zeta)
     } else {
-        dcm_from_rotvec(&m_zeta)
+        Cols::of(&dcm_from_rotvec(&m_zeta))
     };
     let b = dcm_from_rotvec(alpha);
-    let c = *c_nb;
-    // Row i: r = (row i of a)·c, then r·b; each entry nalgebra's sum
-    // (x0 y0 + x1 y1) + x2 y2.
-    let mut out = crate::attitude::M3::zeros();
-    for i in 0..3 {
-        let (a0, a1, a2) = (a[(i, 0)], a[(i, 1)], a[(i, 2)]);
-        let r = [
-            (a0 * c[(0, 0)] + a1 * c[(1, 0)]) + a2 * c[(2, 0)],
-            (a0 * c[(0, 1)] + a1 * c[(1, 1)]) + a2 * c[(2, 1)],
-            (a0 * c[(0, 2)] + a1 * c[(1, 2)]) + a2 * c[(2, 2)],
-        ];
-        for j in 0..3 {
-            out[(i, j)] = (r[0] * b[(0, j)] + r[1] * b[(1, j)]) + r[2] * b[(2, j)];
+    *c_nb = a.mul(c_nb).mul(&b).matrix();
+}
+
+/// A 3×3 matrix by columns, rows 0–1 of each column in one two-lane vector
+/// and row 2 alone (nalgebra's column-major storage, loaded as it lies).
+#[derive(Clone, Copy)]
+struct Cols {
+    top: [f64x2; 3],
+    bottom: [f64; 3],
+}
+
+impl Cols {
+    #[inline(always)]
+    fn of(m: &M3) -> Self {
+        let s = m.as_slice();
+        Self {
+            top: [
+                f64x2::new([s[0], s[1]]),
+                f64x2::new([s[3], s[4]]),
+                f64x2::new([s[6], s[7]]),
+            ],
+            bottom: [s[2], s[5], s[8]],
         }
     }
-    *c_nb = out;
+
+    /// `dcm_from_small_rotvec(phi)` by columns, its entries' expressions
+    /// (the same bits).
+    #[inline(always)]
+    fn small_rotvec(phi: &V3) -> Self {
+        let (x, y, z) = (phi.x, phi.y, phi.z);
+        let (cx, cy, cz) = (0.5 * x, 0.5 * y, 0.5 * z);
+        Self {
+            top: [
+                f64x2::new([1.0 + (-(cz * z) + -(cy * y)), z + cx * y]),
+                f64x2::new([-z + cy * x, 1.0 + (-(cz * z) + -(cx * x))]),
+                f64x2::new([y + cz * x, -x + cz * y]),
+            ],
+            bottom: [-y + cx * z, x + cy * z, 1.0 + (-(cy * y) + -(cx * x))],
+        }
+    }
+
+    #[inline(always)]
+    fn matrix(&self) -> M3 {
+        let [t0, t1, t2] = self.top.map(f64x2::to_array);
+        let b = self.bottom;
+        M3::new(t0[0], t1[0], t2[0], t0[1], t1[1], t2[1], b[0], b[1], b[2])
+    }
+
+    /// self · m: column j is Σ_k (column k of self)·m_kj, every entry
+    /// nalgebra's sum (x_i0 m_0j + x_i1 m_1j) + x_i2 m_2j — the lanes are
+    /// the scalar products and sums, so the same bits as `self * m`.
+    #[inline(always)]
+    fn mul(&self, m: &M3) -> Self {
+        let mut top = [f64x2::ZERO; 3];
+        let mut bottom = [0.0; 3];
+        for j in 0..3 {
+            let (m0, m1, m2) = (m[(0, j)], m[(1, j)], m[(2, j)]);
+            top[j] = (self.top[0] * f64x2::splat(m0) + self.top[1] * f64x2::splat(m1))
+                + self.top[2] * f64x2::splat(m2);
+            bottom[j] = (self.bottom[0] * m0 + self.bottom[1] * m1) + self.bottom[2] * m2;
+        }
+        Self { top, bottom }
+    }
 }
 
 /// (I − ½[ζ×]) u written out: the unit diagonal and the ±½ζ entries without
@@ -150,7 +199,7 @@ fn rotate_half_zeta(zeta: &V3, u: &V3) -> V3 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::attitude::{skew, M3};
+    use crate::attitude::{dcm_from_small_rotvec, skew};
     use proptest::prelude::*;
 
     proptest! {
