@@ -213,11 +213,17 @@ impl Compensator {
         self.enabled
     }
 
-    #[inline]
+    /// The test inline (called twice a step; the reading changes once a
+    /// sensor period), the evaluation out of line.
+    #[inline(always)]
     fn update(&mut self, temp_meas_c: f64) {
-        if temp_meas_c == self.cached_t {
-            return;
+        if temp_meas_c != self.cached_t {
+            self.refresh(temp_meas_c);
         }
+    }
+
+    #[inline(never)]
+    fn refresh(&mut self, temp_meas_c: f64) {
         self.cached_t = temp_meas_c;
         let x = temp_meas_c - self.t_ref_c;
         self.gyro_inv = SensorInverse::new(&self.gyro.eval(x));
