@@ -58,7 +58,8 @@ use crate::attitude::{skew, M3, V3};
 use crate::error::{Error, Result};
 use crate::rng::stream;
 use noise::{
-    AxisNoise, FastNoise, FlickerBank, GaussMarkov, RandomWalk, SlowNoise, White, WhiteAr1,
+    AxisNoise, FastNoise, FlickerBank, GaussMarkov, RandomWalk, SlowNoise, TriadNoise, White,
+    WhiteAr1,
 };
 
 /// Per-step additive perturbations of the IMU errors supplied from outside the
@@ -154,7 +155,7 @@ pub struct Triad {
     lsb_rate: [f64; 3],
     lsb_inc: [f64; 3],
     residual: [f64; 3],
-    noise: [AxisNoise; 3],
+    noise: TriadNoise,
     has_g: bool,
     /// `cross` has a non-zero entry (else u = x: skipping the product of a
     /// zero matrix is exact).
@@ -163,6 +164,9 @@ pub struct Triad {
     has_range: bool,
     has_lsb_rate: bool,
     has_lsb_inc: bool,
+    /// None of cross-coupling, g-sensitivity, saturation: one test a
+    /// sample instead of three.
+    plain: bool,
 }
 
 impl Triad {
@@ -275,12 +279,15 @@ impl Triad {
             lsb_rate: p.lsb_rate,
             lsb_inc: p.lsb_increment,
             residual: [0.0; 3],
-            noise,
+            noise: TriadNoise::new(noise),
             has_g: p.g_sensitivity.iter().any(|g| *g != 0.0),
             has_cross: cross.iter().any(|c| *c != 0.0),
             has_range: p.range.iter().any(|r| *r > 0.0),
             has_lsb_rate: p.lsb_rate.iter().any(|q| *q > 0.0),
             has_lsb_inc: p.lsb_increment.iter().any(|q| *q > 0.0),
+            plain: !(cross.iter().any(|c| *c != 0.0)
+                || p.g_sensitivity.iter().any(|g| *g != 0.0)
+                || p.range.iter().any(|r| *r > 0.0)),
         })
     }
 
@@ -293,23 +300,28 @@ impl Triad {
         // as built (documented read-only); a later write would be ignored.
         debug_assert_eq!(self.has_cross, self.cross.iter().any(|c| *c != 0.0));
         debug_assert_eq!(self.has_g, self.g_sensitivity.iter().any(|g| *g != 0.0));
+        debug_assert_eq!(
+            self.plain,
+            !(self.has_cross || self.has_g || self.has_range)
+        );
+        let unit = SensorError {
+            scale: self.scale,
+            bias: self.bias,
+        };
+        if self.plain {
+            // u = x; no g term, no saturation (as below with the flags off).
+            let n = self.noise.step();
+            return unit.raw_pipeline(extra, x, &n);
+        }
         // What each sensing axis picks up; the channel gain scales all of it.
         let u = if self.has_cross {
             x + self.cross * x
         } else {
             *x
         };
-        // Each axis owns its noise streams, so drawing all three first does
-        // not change any draw.
-        let n = V3::new(
-            self.noise[0].step(),
-            self.noise[1].step(),
-            self.noise[2].step(),
-        );
-        let unit = SensorError {
-            scale: self.scale,
-            bias: self.bias,
-        };
+        // Each axis owns its noise streams, so drawing all three first (and
+        // a block ahead, `TriadNoise`) does not change any draw.
+        let n = self.noise.step();
         let mut y = unit.raw_pipeline(extra, &u, &n);
         if self.has_g {
             for i in 0..3 {
