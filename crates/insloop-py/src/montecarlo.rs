@@ -286,10 +286,15 @@ impl McAccumulator {
         d.set_item("rms", flat(s.rms()).into_pyarray(py))?;
         d.set_item("min", flat(s.min()).into_pyarray(py))?;
         d.set_item("max", flat(s.max()).into_pyarray(py))?;
-        let mut pc = Vec::with_capacity(percentiles.len() * lay.hist.len() * lay.t_s.len());
-        for p in &percentiles {
-            for h in 0..lay.hist.len() {
-                pc.extend(s.percentile(h, p / 100.0));
+        // [percentile][histogram channel][time]; each histogram scanned
+        // once for every percentile.
+        let ps: Vec<f64> = percentiles.iter().map(|p| p / 100.0).collect();
+        let (n_h, n_t) = (lay.hist.len(), lay.t_s.len());
+        let mut pc = vec![f64::NAN; ps.len() * n_h * n_t];
+        for h in 0..n_h {
+            for (i, v) in s.percentiles(h, &ps).into_iter().enumerate() {
+                let at = (i * n_h + h) * n_t;
+                pc[at..at + n_t].copy_from_slice(&v);
             }
         }
         d.set_item("percentiles", pc.into_pyarray(py))?;

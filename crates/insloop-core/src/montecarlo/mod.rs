@@ -558,20 +558,33 @@ impl Summary {
     /// Percentile p ∈ [0, 1] of histogram channel `h` (an index into
     /// `layout.hist`) at every time.
     pub fn percentile(&self, h: usize, p: f64) -> Vec<f64> {
+        self.percentiles(h, &[p]).pop().unwrap_or_default()
+    }
+    /// Percentiles `ps` (each ∈ [0, 1]) of histogram channel `h` at every
+    /// time: `[i][k]` is `ps[i]` at time k, as [`Summary::percentile`] gives
+    /// it; each time's histogram is scanned once for all of them.
+    pub fn percentiles(&self, h: usize, ps: &[f64]) -> Vec<Vec<f64>> {
         let Some(l) = &self.layout else {
-            return Vec::new();
+            return vec![Vec::new(); ps.len()];
         };
         let (n_t, c) = (l.n_t(), l.hist[h]);
-        (0..n_t)
-            .map(|k| {
-                self.spread.hist[h * n_t + k].quantile(
-                    p,
-                    self.moments.n,
-                    self.spread.min[c * n_t + k],
-                    self.spread.max[c * n_t + k],
-                )
-            })
-            .collect()
+        let mut out = vec![vec![f64::NAN; n_t]; ps.len()];
+        let mut q = vec![f64::NAN; ps.len()];
+        let mut scratch = stats::QuantileScratch::default();
+        for k in 0..n_t {
+            self.spread.hist[h * n_t + k].quantiles(
+                ps,
+                self.moments.n,
+                self.spread.min[c * n_t + k],
+                self.spread.max[c * n_t + k],
+                &mut q,
+                &mut scratch,
+            );
+            for (o, &v) in out.iter_mut().zip(&q) {
+                o[k] = v;
+            }
+        }
+        out
     }
     /// Bin width of histogram channel `h` at every time (the error bound of
     /// its percentiles).

@@ -390,6 +390,13 @@ impl Counts {
     }
 }
 
+/// Working memory of [`Hist::quantiles`], kept between calls.
+#[derive(Clone, Debug, Default)]
+pub struct QuantileScratch {
+    ranks: Vec<u64>,
+    stats: Vec<f64>,
+}
+
 /// Percentile histogram of one channel at one time: bins of width 2^exp
 /// aligned on the absolute grid k·2^exp, at most `bins` of them. The width
 /// is the smallest power of two (≥ 2^-60·max|x|) for which the values span
@@ -555,42 +562,141 @@ impl Hist {
             2f64.powi(self.exp)
         }
     }
-    /// Estimate of the i-th order statistic (0-based): the c values of a bin
-    /// are taken at the midpoints of c equal sub-intervals, then clamped to
-    /// the exact [min, max]. It lies in the same bin as the true one, so the
-    /// error is below one bin width.
-    fn order_stat(&self, i: u64, min: f64, max: f64) -> f64 {
+    /// Estimates of the order statistics (0-based) at the ascending ranks
+    /// `ranks`, in one pass over the counts (their width matched once, not
+    /// per bin): the c values of a bin are taken at the midpoints of c equal
+    /// sub-intervals, then clamped to the exact [min, max]. Each lies in the
+    /// same bin as the true one, so the error is below one bin width.
+    fn order_stats(&self, ranks: &[u64], min: f64, max: f64, out: &mut [f64]) {
+        debug_assert!(ranks.windows(2).all(|r| r[0] <= r[1]));
+        let Some(&first) = ranks.first() else {
+            return;
+        };
         let w = self.width();
+        let (mut r, mut next) = (0, first);
         let mut cum = 0u64;
-        for (j, c) in self.counts.iter().enumerate() {
-            let c = u64::from(c);
-            if i < cum + c {
-                let a = (self.lo + j as i64) as f64 * w;
-                let x = a + ((i - cum) as f64 + 0.5) / c as f64 * w;
-                return x.clamp(min, max);
+        each!(&self.counts, v => {
+            for (j, &c) in v.iter().enumerate() {
+                let end = cum + u64::from(c);
+                // The bins below the next rank cost one compare each.
+                if next < end {
+                    let a = (self.lo + j as i64) as f64 * w;
+                    loop {
+                        let x = a + ((next - cum) as f64 + 0.5) / f64::from(c) * w;
+                        out[r] = x.clamp(min, max);
+                        r += 1;
+                        if r == ranks.len() {
+                            return;
+                        }
+                        next = ranks[r];
+                        if next >= end {
+                            break;
+                        }
+                    }
+                }
+                cum = end;
             }
-            cum += c;
-        }
-        max
+        });
+        out[r..].fill(max);
     }
     /// Percentile p ∈ [0, 1] by linear interpolation between order
     /// statistics at rank (n−1)p — Hyndman & Fan (1996) definition 7, numpy's
     /// default — with order statistics estimated from the histogram; the
     /// extremes are the exact min and max.
     pub fn quantile(&self, p: f64, n: u64, min: f64, max: f64) -> f64 {
+        let mut q = [f64::NAN];
+        self.quantiles(&[p], n, min, max, &mut q, &mut QuantileScratch::default());
+        q[0]
+    }
+    /// [`Hist::quantile`] at each of `ps` (any order) into `out`, the order
+    /// statistics they need found in one pass over the counts; `scratch` is
+    /// reused from call to call (no allocation per histogram).
+    pub fn quantiles(
+        &self,
+        ps: &[f64],
+        n: u64,
+        min: f64,
+        max: f64,
+        out: &mut [f64],
+        scratch: &mut QuantileScratch,
+    ) {
         if n == 0 || self.is_empty() {
-            return f64::NAN;
+            out.fill(f64::NAN);
+            return;
         }
-        let h = (n - 1) as f64 * p.clamp(0.0, 1.0);
-        let i0 = h.floor() as u64;
-        let fr = h - i0 as f64;
+        // Ranks (n − 1)p: the lower one and its fraction, per p.
+        let split = |p: f64| {
+            let h = (n - 1) as f64 * p.clamp(0.0, 1.0);
+            let i0 = h.floor() as u64;
+            (i0, h - i0 as f64)
+        };
+        // The interior ranks needed (0 is the min, n − 1 and beyond the max).
+        let QuantileScratch { ranks, stats } = scratch;
+        ranks.clear();
+        for &p in ps {
+            let (i0, fr) = split(p);
+            for i in [i0, i0 + 1].into_iter().take(if fr != 0.0 { 2 } else { 1 }) {
+                if i != 0 && i < n - 1 {
+                    ranks.push(i);
+                }
+            }
+        }
+        ranks.sort_unstable();
+        ranks.dedup();
+        stats.clear();
+        stats.resize(ranks.len(), f64::NAN);
+        self.order_stats(ranks, min, max, stats);
         let x = |i: u64| {
             if i == 0 {
                 min
             } else if i >= n - 1 {
                 max
             } else {
-                self.order_stat(i, min, max)
+                stats[ranks.partition_point(|&r| r < i)]
+            }
+        };
+        for (o, &p) in out.iter_mut().zip(ps) {
+            let (i0, fr) = split(p);
+            let a = x(i0);
+            *o = if fr == 0.0 {
+                a
+            } else {
+                a + fr * (x(i0 + 1) - a)
+            };
+        }
+    }
+    /// The one-quantile form [`Hist::quantiles`] is checked against.
+    #[cfg(test)]
+    fn quantile_one_by_one(&self, p: f64, n: u64, min: f64, max: f64) -> f64 {
+        if n == 0 || self.is_empty() {
+            return f64::NAN;
+        }
+        let h = (n - 1) as f64 * p.clamp(0.0, 1.0);
+        let i0 = h.floor() as u64;
+        let fr = h - i0 as f64;
+        // The order statistic by its own scan of the counts (the form
+        // before `order_stats`).
+        let order_stat = |i: u64| {
+            let w = self.width();
+            let mut cum = 0u64;
+            for (j, c) in self.counts.iter().enumerate() {
+                let c = u64::from(c);
+                if i < cum + c {
+                    let a = (self.lo + j as i64) as f64 * w;
+                    let x = a + ((i - cum) as f64 + 0.5) / c as f64 * w;
+                    return x.clamp(min, max);
+                }
+                cum += c;
+            }
+            max
+        };
+        let x = |i: u64| {
+            if i == 0 {
+                min
+            } else if i >= n - 1 {
+                max
+            } else {
+                order_stat(i)
             }
         };
         let a = x(i0);
@@ -970,5 +1076,43 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The one-pass `quantiles` gives each percentile's bits as the
+    /// one-at-a-time form with its own scans does: counts of every width
+    /// (u8 to u32, by adding the same values many times), percentiles in any
+    /// order, repeated, at 0 and 1, on exact ranks and between them, for run
+    /// counts from 1 up.
+    #[test]
+    fn quantiles_in_one_pass_are_each_quantile() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let ps = [0.95, 0.05, 0.5, 0.5, 0.0, 1.0, 0.25, 0.75, 0.999, 0.001];
+        let mut widths = std::collections::HashSet::new();
+        let mut scratch = QuantileScratch::default();
+        for bins in [8usize, 64, 256] {
+            for (case, repeat) in [1u32, 1, 3, 300, 70_000].into_iter().enumerate() {
+                let mut h = Hist::default();
+                let (mut lo, mut hi, mut n) = (f64::INFINITY, f64::NEG_INFINITY, 0u64);
+                for _ in 0..(1 + case * 13) {
+                    let x: f64 = rng.random_range(-3.0..5.0) * 10f64.powi(rng.random_range(-2..3));
+                    for _ in 0..repeat {
+                        h.add(x, bins);
+                    }
+                    (lo, hi, n) = (lo.min(x), hi.max(x), n + u64::from(repeat));
+                }
+                widths.insert(std::mem::discriminant(&h.counts));
+                let mut got = vec![0.0; ps.len()];
+                h.quantiles(&ps, n, lo, hi, &mut got, &mut scratch);
+                for (&p, g) in ps.iter().zip(&got) {
+                    let one = h.quantile_one_by_one(p, n, lo, hi);
+                    assert_eq!(g.to_bits(), one.to_bits(), "p {p}, n {n}: {g} vs {one}");
+                    assert_eq!(h.quantile(p, n, lo, hi).to_bits(), one.to_bits());
+                }
+            }
+        }
+        assert_eq!(widths.len(), 3, "u8, u16 and u32 counts all exercised");
+        let mut e = [0.0; 2];
+        Hist::default().quantiles(&[0.5, 0.9], 0, 0.0, 1.0, &mut e, &mut scratch);
+        assert!(e.iter().all(|x| x.is_nan()));
     }
 }
