@@ -77,6 +77,10 @@ fn main() {
             }
             text.push('\n');
         }
+        // The run's scalars (the stat_… table), one line each.
+        for (n, v) in &out.stats {
+            text.push_str(&format!("{n} {:016x}\n", v.to_bits()));
+        }
         std::fs::write(path, text).unwrap_or_else(|e| {
             eprintln!("{path}: {e}");
             std::process::exit(2)

@@ -137,6 +137,9 @@ pub fn drag_coefficient(af: &Airframe, alpha: f64) -> f64 {
 /// The aerodynamic model of one airframe, with its derived constants.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Aerodynamics {
+    /// Read-only after construction: the derived constants (spans, chords,
+    /// rate and moment derivatives folded together) are formed from it once
+    /// in [`Aerodynamics::new`]; build a new model for another airframe.
     pub airframe: Airframe,
     derived: Derived,
 }
@@ -450,6 +453,31 @@ mod tests {
                 .max((f - want_f).norm() / want_f.norm())
                 .max((m - want_m).norm() / want_m.norm());
         }
+        assert!(worst < 1e-12, "{worst:e}");
+    }
+
+    /// C_L (the one-division σ and C_lin + σ(C_fp − C_lin)) against B&M
+    /// eqs. 4.9 and 4.10 written out as printed, α through the stall
+    /// (α0 = 0.47 rad) on both sides, where σ goes from 0 to 1.
+    #[test]
+    fn lift_coefficient_is_eqs_4_9_and_4_10_through_the_stall() {
+        let af = Airframe::aerosonde();
+        let lo = &af.longitudinal;
+        let (m, a0) = (lo.stall_blend_m, lo.stall_alpha0_rad);
+        let (mut worst, mut blended) = (0f64, 0);
+        for k in -700..=700 {
+            let a = f64::from(k) * 1e-3;
+            let (e1, e2) = ((-m * (a - a0)).exp(), (m * (a + a0)).exp());
+            let sigma = (1.0 + e1 + e2) / ((1.0 + e1) * (1.0 + e2));
+            let want = (1.0 - sigma) * (lo.c_l_0 + lo.c_l_alpha * a)
+                + sigma * 2.0 * a.signum() * a.sin().powi(2) * a.cos();
+            if sigma > 1e-3 && sigma < 1.0 - 1e-3 {
+                blended += 1;
+            }
+            worst = worst.max((lift_coefficient(&af, a) - want).abs());
+        }
+        // Rounding only; the blend region itself is exercised.
+        assert!(blended > 50, "{blended}");
         assert!(worst < 1e-12, "{worst:e}");
     }
 

@@ -262,8 +262,9 @@ impl Isa {
 /// polynomial in ΔH = H − H0 whose coefficients a_j = P0 C(p, j) (L/T0)^j
 /// (or P0 (y/ΔH)^j/j!) are formed at the anchor, so a step evaluates
 /// P0 + ΔH (a1 + ΔH (a2 + … + ΔH a5)) — five products and sums. Its range is
-/// |x| ≤ 2e-4 and |p x| (= |y|) ≤ 1.1e-3 (about ±7–9 m in the troposphere
-/// and the tropopause layer, ±1 m at 20–32 km where p = −34): there the
+/// |x| ≤ 2e-4 and |p x| (= |y|) ≤ 1.1e-3: about ±7–9 m of height in every
+/// layer (the |p x| limit is ΔH ≤ 1.1e-3·R·T0/g0 whatever the lapse rate;
+/// in the troposphere |x| ≤ 2e-4 binds first): there the
 /// j-th term is below (|p x| + j|x|)^j/j!, so the first omitted one (j = 6)
 /// is < 4e-19 of P and P is within a few ulp of the direct formula; farther
 /// away the direct formula is evaluated and becomes the new anchor, so errors
