@@ -164,9 +164,6 @@ pub struct Triad {
     has_range: bool,
     has_lsb_rate: bool,
     has_lsb_inc: bool,
-    /// None of cross-coupling, g-sensitivity, saturation: one test a
-    /// sample instead of three.
-    plain: bool,
 }
 
 impl Triad {
@@ -285,9 +282,6 @@ impl Triad {
             has_range: p.range.iter().any(|r| *r > 0.0),
             has_lsb_rate: p.lsb_rate.iter().any(|q| *q > 0.0),
             has_lsb_inc: p.lsb_increment.iter().any(|q| *q > 0.0),
-            plain: !(cross.iter().any(|c| *c != 0.0)
-                || p.g_sensitivity.iter().any(|g| *g != 0.0)
-                || p.range.iter().any(|r| *r > 0.0)),
         })
     }
 
@@ -300,19 +294,10 @@ impl Triad {
         // as built (documented read-only); a later write would be ignored.
         debug_assert_eq!(self.has_cross, self.cross.iter().any(|c| *c != 0.0));
         debug_assert_eq!(self.has_g, self.g_sensitivity.iter().any(|g| *g != 0.0));
-        debug_assert_eq!(
-            self.plain,
-            !(self.has_cross || self.has_g || self.has_range)
-        );
         let unit = SensorError {
             scale: self.scale,
             bias: self.bias,
         };
-        if self.plain {
-            // u = x; no g term, no saturation (as below with the flags off).
-            let n = self.noise.step();
-            return unit.raw_pipeline(extra, x, &n);
-        }
         // What each sensing axis picks up; the channel gain scales all of it.
         let u = if self.has_cross {
             x + self.cross * x

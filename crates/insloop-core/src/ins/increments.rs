@@ -14,7 +14,7 @@
 //! which is second-order accurate and costs one evaluation per step.
 
 use super::{lat_sin_cos, NavState};
-use crate::attitude::{dcm_from_rotvec, M3, SMALL_ROTVEC_MAX2, V3};
+use crate::attitude::{dcm_from_rotvec, dcm_from_small_rotvec, M3, SMALL_ROTVEC_MAX2, V3};
 use crate::earth::Earth;
 use crate::near::SinCosAnchor;
 use wide::f64x2;
@@ -102,7 +102,7 @@ pub fn step(
 /// C_nb ← exp(−[ζ×]) C_nb exp([α×]). Out of line: the step around it then
 /// keeps fewer values live at once (fewer register spills). The two
 /// products on columns held as two-lane vectors (`Cols`, rows 0–1 in one
-/// lane pair), exp(−[ζ×]) built straight into that form: nalgebra's
+/// lane pair): nalgebra's
 /// generic product compiled to about twice the instructions (shuffles and
 /// copies). Each entry is nalgebra's sum in its order, so the same bits as
 /// `a * c_nb * b` (`rotate_attitude_is_the_matrix_expression`).
@@ -112,7 +112,7 @@ fn rotate_attitude(c_nb: &mut M3, zeta: &V3, alpha: &V3) {
     // (≤ 1e-3 ulp, `dcm_from_small_rotvec`).
     let m_zeta = -zeta;
     let a = if m_zeta.norm_squared() <= SMALL_ROTVEC_MAX2 {
-        Cols::small_rotvec(&m_zeta)
+        Cols::of(&dcm_from_small_rotvec(&m_zeta))
     } else {
         Cols::of(&dcm_from_rotvec(&m_zeta))
     };
@@ -139,22 +139,6 @@ impl Cols {
                 f64x2::new([s[6], s[7]]),
             ],
             bottom: [s[2], s[5], s[8]],
-        }
-    }
-
-    /// `dcm_from_small_rotvec(phi)` by columns, its entries' expressions
-    /// (the same bits).
-    #[inline(always)]
-    fn small_rotvec(phi: &V3) -> Self {
-        let (x, y, z) = (phi.x, phi.y, phi.z);
-        let (cx, cy, cz) = (0.5 * x, 0.5 * y, 0.5 * z);
-        Self {
-            top: [
-                f64x2::new([1.0 + (-(cz * z) + -(cy * y)), z + cx * y]),
-                f64x2::new([-z + cy * x, 1.0 + (-(cz * z) + -(cx * x))]),
-                f64x2::new([y + cz * x, -x + cz * y]),
-            ],
-            bottom: [-y + cx * z, x + cy * z, 1.0 + (-(cy * y) + -(cx * x))],
         }
     }
 
@@ -199,7 +183,7 @@ fn rotate_half_zeta(zeta: &V3, u: &V3) -> V3 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::attitude::{dcm_from_small_rotvec, skew};
+    use crate::attitude::skew;
     use proptest::prelude::*;
 
     proptest! {

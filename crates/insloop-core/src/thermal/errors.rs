@@ -117,9 +117,6 @@ struct Axes {
     cubic_scale: bool,
     dtdt_on: bool,
     hysteresis_on: bool,
-    /// The bias is the quadratic alone (no cubic, dT/dt or hysteresis
-    /// term): one test instead of three.
-    quadratic_bias: bool,
 }
 
 impl Axes {
@@ -133,18 +130,16 @@ impl Axes {
             }
         }
         let any = |v: &[f64; 3]| v.iter().any(|c| *c != 0.0);
-        let (cubic_bias, dtdt_on, hysteresis_on) = (any(&b[2]), any(&k), any(&h));
         Self {
             b,
             s,
             k_dtdt: k,
             half_h: h.map(|v| 0.5 * v),
-            cubic_bias,
+            cubic_bias: any(&b[2]),
             scale_on: s.iter().any(any),
             cubic_scale: any(&s[2]),
-            dtdt_on,
-            hysteresis_on,
-            quadratic_bias: !(cubic_bias || dtdt_on || hysteresis_on),
+            dtdt_on: any(&k),
+            hysteresis_on: any(&h),
         }
     }
 
@@ -154,28 +149,22 @@ impl Axes {
         // Each term a 3-wide loop of its own (the flags outside the loops, so
         // the compiler vectorises each).
         let mut bias = self.b[1];
-        if self.quadratic_bias {
+        if self.cubic_bias {
             for i in 0..3 {
-                bias[i] = (bias[i] * x + self.b[0][i]) * x;
+                bias[i] += self.b[2][i] * x;
             }
-        } else {
-            if self.cubic_bias {
-                for i in 0..3 {
-                    bias[i] += self.b[2][i] * x;
-                }
-            }
+        }
+        for i in 0..3 {
+            bias[i] = (bias[i] * x + self.b[0][i]) * x;
+        }
+        if self.dtdt_on {
             for i in 0..3 {
-                bias[i] = (bias[i] * x + self.b[0][i]) * x;
+                bias[i] += self.k_dtdt[i] * dtdt;
             }
-            if self.dtdt_on {
-                for i in 0..3 {
-                    bias[i] += self.k_dtdt[i] * dtdt;
-                }
-            }
-            if self.hysteresis_on {
-                for i in 0..3 {
-                    bias[i] += self.half_h[i] * z;
-                }
+        }
+        if self.hysteresis_on {
+            for i in 0..3 {
+                bias[i] += self.half_h[i] * z;
             }
         }
         let mut scale = [0.0; 3];
