@@ -50,23 +50,7 @@ fn run(
     df: V3,
     seconds: usize,
 ) -> Vec<NavError> {
-    run_trig(alg, vertical, heading_deg, dw, df, seconds, false)
-}
-
-/// [`run`] with sin φ, cos φ from libm at every step (`exact_trig`) or
-/// carried between steps (the default, `ins::lat_sin_cos`, anchored in `near::SinCosAnchor`).
-fn run_trig(
-    alg: Algorithm,
-    vertical: VerticalChannel,
-    heading_deg: f64,
-    dw: V3,
-    df: V3,
-    seconds: usize,
-    exact_trig: bool,
-) -> Vec<NavError> {
-    run_with(alg, vertical, heading_deg, dw, df, seconds, |ins| {
-        ins.exact_trig = exact_trig
-    })
+    run_with(alg, vertical, heading_deg, dw, df, seconds, |_| {})
 }
 
 /// [`run`] with the SINS's switches set by `configure` before the first step.
@@ -267,8 +251,10 @@ fn val_schuler_carried_trig_within_1pc_of_exact() {
         assert_schuler_paths_within_1pc(&format!("{alg:?} carried trig"), |h, dw, df, s| {
             let v = VerticalChannel::Fixed;
             (
-                run_trig(alg, v, h, dw, df, s, true),
-                run_trig(alg, v, h, dw, df, s, false),
+                run_with(alg, v, h, dw, df, s, |ins| ins.exact_trig = true),
+                run_with(alg, v, h, dw, df, s, |ins| {
+                    assert!(!ins.exact_trig, "carried is the default")
+                }),
             )
         });
     }

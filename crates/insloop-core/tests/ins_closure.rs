@@ -4,7 +4,7 @@
 //! algorithms; 30-min manoeuvring flight < 5 m with `increments`.
 
 mod common;
-use common::{generate, run, run_trig, run_with};
+use common::{generate, run, run_with};
 use insloop_core::ins::{Algorithm, VerticalChannel};
 
 const STATIONARY_1H: &str = r#"
@@ -80,25 +80,33 @@ fn val_closure_manoeuvring_30min() {
     assert!(ratio >= 4.0 * 0.95, "order-2 ratio {ratio}");
 }
 
-/// sin φ, cos φ carried between steps (`ins::lat_sin_cos`, anchored in `near::SinCosAnchor`) against libm at every
-/// step: the closure errors of both algorithms change by less than 1 % of
-/// the error itself, at every sample (the carried values differ from libm's
-/// by rounding only, so the difference is far smaller still).
-#[test]
-fn val_closure_carried_trig_within_1pc_of_exact() {
-    for (name, spec) in [
+/// The trajectories the fidelity comparisons fly: 1 h of cruise, 30 min of
+/// climbing S-turns, 1 h standing still.
+fn fidelity_trajectories() -> [(&'static str, String); 3] {
+    [
         ("cruise 1 h", CRUISE_1H.to_string()),
         (
             "S-turns 30 min",
             common::trajectories::s_turns_climbing(12, 0.0),
         ),
         ("stationary 1 h", STATIONARY_1H.to_string()),
-    ] {
+    ]
+}
+
+/// sin φ, cos φ carried between steps (`ins::lat_sin_cos`, anchored in `near::SinCosAnchor`) against libm at every
+/// step: the closure errors of both algorithms change by less than 1 % of
+/// the error itself, at every sample (the carried values differ from libm's
+/// by rounding only, so the difference is far smaller still).
+#[test]
+fn val_closure_carried_trig_within_1pc_of_exact() {
+    for (name, spec) in fidelity_trajectories() {
         let data = generate(&spec, 100.0);
         for (alg, inc) in [(Algorithm::Seed, false), (Algorithm::Increments, true)] {
             let v = VerticalChannel::Inertial;
-            let (exact, worst_exact) = run_trig(&data, alg, v, inc, true);
-            let (carried, worst_carried) = run_trig(&data, alg, v, inc, false);
+            let (exact, worst_exact) = run_with(&data, alg, v, inc, |ins| ins.exact_trig = true);
+            let (carried, worst_carried) = run_with(&data, alg, v, inc, |ins| {
+                assert!(!ins.exact_trig, "carried is the default")
+            });
             let diff = exact
                 .iter()
                 .zip(&carried)
@@ -132,14 +140,7 @@ fn val_closure_sparse_orthonormalisation_within_1pc_of_every_step() {
         )
     };
     let mut results = Vec::new();
-    for (name, spec) in [
-        ("cruise 1 h", CRUISE_1H.to_string()),
-        (
-            "S-turns 30 min",
-            common::trajectories::s_turns_climbing(12, 0.0),
-        ),
-        ("stationary 1 h", STATIONARY_1H.to_string()),
-    ] {
+    for (name, spec) in fidelity_trajectories() {
         let data = generate(&spec, 100.0);
         let v = VerticalChannel::Inertial;
         let alg = Algorithm::Increments;

@@ -420,33 +420,43 @@ mod tests {
             let cl = lift_coefficient(&af, a) + lo.c_l_q * qn + lo.c_l_delta_e * u.elevator;
             let cd = drag_coefficient(&af, a) + lo.c_d_q * qn + lo.c_d_delta_e * u.elevator;
             let (lift, drag) = (q_s * cl, q_s * cd);
+            // B&M eqs. 4.14–4.16: C_0 + C_β β + C_p p̄ + C_r r̄ + C_δa δa + C_δr δr.
+            let lateral = |[c0, cb, cp, cr, cda, cdr]: [f64; 6]| {
+                c0 + cb * b + cp * pn + cr * rn + cda * u.aileron + cdr * u.rudder
+            };
             let want_f = V3::new(
                 -drag * a.cos() + lift * a.sin(),
-                q_s * (la.c_y_0
-                    + la.c_y_beta * b
-                    + la.c_y_p * pn
-                    + la.c_y_r * rn
-                    + la.c_y_delta_a * u.aileron
-                    + la.c_y_delta_r * u.rudder),
+                q_s * lateral([
+                    la.c_y_0,
+                    la.c_y_beta,
+                    la.c_y_p,
+                    la.c_y_r,
+                    la.c_y_delta_a,
+                    la.c_y_delta_r,
+                ]),
                 -drag * a.sin() - lift * a.cos(),
             );
             let want_m = V3::new(
                 q_s * g.wingspan_m
-                    * (la.c_ell_0
-                        + la.c_ell_beta * b
-                        + la.c_ell_p * pn
-                        + la.c_ell_r * rn
-                        + la.c_ell_delta_a * u.aileron
-                        + la.c_ell_delta_r * u.rudder),
+                    * lateral([
+                        la.c_ell_0,
+                        la.c_ell_beta,
+                        la.c_ell_p,
+                        la.c_ell_r,
+                        la.c_ell_delta_a,
+                        la.c_ell_delta_r,
+                    ]),
                 q_s * g.chord_m
                     * (lo.c_m_0 + lo.c_m_alpha * a + lo.c_m_q * qn + lo.c_m_delta_e * u.elevator),
                 q_s * g.wingspan_m
-                    * (la.c_n_0
-                        + la.c_n_beta * b
-                        + la.c_n_p * pn
-                        + la.c_n_r * rn
-                        + la.c_n_delta_a * u.aileron
-                        + la.c_n_delta_r * u.rudder),
+                    * lateral([
+                        la.c_n_0,
+                        la.c_n_beta,
+                        la.c_n_p,
+                        la.c_n_r,
+                        la.c_n_delta_a,
+                        la.c_n_delta_r,
+                    ]),
             );
             // Relative to the force/moment scale (a component can pass zero).
             worst = worst

@@ -24,21 +24,7 @@ pub fn run(
     vertical: VerticalChannel,
     use_increments: bool,
 ) -> (Vec<NavError>, f64) {
-    run_trig(data, alg, vertical, use_increments, false)
-}
-
-/// [`run`] with sin φ, cos φ from libm at every step (`exact_trig`) or
-/// carried between steps (the default, `ins::lat_sin_cos`, anchored in `near::SinCosAnchor`).
-pub fn run_trig(
-    data: &IdealImuData,
-    alg: Algorithm,
-    vertical: VerticalChannel,
-    use_increments: bool,
-    exact_trig: bool,
-) -> (Vec<NavError>, f64) {
-    run_with(data, alg, vertical, use_increments, |ins| {
-        ins.exact_trig = exact_trig
-    })
+    run_with(data, alg, vertical, use_increments, |_| {})
 }
 
 /// [`run`] with the SINS's switches set by `configure` before the first step
