@@ -14,7 +14,11 @@ machine scales both alike):
 - the 1000 x 1 h goal extrapolated from the 2-thread wall time;
 - peak RSS of this process.
 
-    python benchmarks/montecarlo_loop_speed.py [N_RUNS [DURATION_S]]
+    python benchmarks/montecarlo_loop_speed.py [N_RUNS [DURATION_S]] [--rounds K]
+
+Each round measures every figure once, the Monte Carlo calls next to the
+single flight they are divided by; the summary is the median and range over
+the rounds (5 by default): on a shared host one round is worth little.
 
 The 1000 x 1 h run itself (statistics and percentile histograms on, batches
 of 64, all cores; a few minutes on 2 cores): wall and CPU time, the rate per
@@ -29,6 +33,7 @@ from __future__ import annotations
 import os
 import platform
 import resource
+import statistics
 import sys
 import time
 
@@ -81,6 +86,43 @@ def big(runs: int, dur: float, threads: int | None) -> None:
     print(f"peak RSS of this process: {rss_mb:.0f} MB")
 
 
+def one_round(text: str, n: int, dur: float) -> dict[str, float]:
+    """Every figure once, each Monte Carlo next to the single flight it is
+    divided by (a loaded host then scales numerator and denominator alike)."""
+
+    def flight(seconds: float) -> str:
+        return text.replace("duration_s = 1200.0", f"duration_s = {seconds}")
+
+    long, tiny = flight(3600.0), flight(1.0)
+    cpu_long = min(cpu_and_wall(lambda: _core.scenario_run(long, "thesis-tc"))[0] for _ in range(2))
+    single = 3600.0 * HZ / cpu_long
+    fixed = min(cpu_and_wall(lambda: _core.scenario_run(tiny, "thesis-tc"))[0] for _ in range(3))
+    ten_min = 600.0 * HZ / single + fixed
+    steps = n * dur * HZ
+    cfg = {"duration_s": dur}
+    cpu1, wall1 = cpu_and_wall(
+        lambda: insloop.monte_carlo("thesis-tc", n, config=cfg, threads=1, batch_size=n)
+    )
+    cpu2, wall2 = cpu_and_wall(
+        lambda: insloop.monte_carlo("thesis-tc", n, config=cfg, threads=2, batch_size=n)
+    )
+    typed = dict(cfg, compensation={"calibration": "type"})
+    cpu_t, _ = cpu_and_wall(
+        lambda: insloop.monte_carlo("thesis-tc", n, config=typed, threads=1, batch_size=n)
+    )
+    return {
+        "single": single / 1e6,
+        "fixed_ms": fixed * 1e3,
+        "fixed_share": fixed / ten_min,
+        "mc1": steps / cpu1 / 1e6,
+        "ratio1": steps / cpu1 / single,
+        "speedup2": wall1 / wall2,
+        "cpu2_over_cpu1": cpu2 / cpu1,
+        "ratio_type": steps / cpu_t / single,
+        "goal_min": 1000 * 3600 * HZ / (steps / wall2) / 60,
+    }
+
+
 def main() -> None:
     args = sys.argv[1:]
     if "--runs" in args or "--duration" in args:
@@ -93,55 +135,56 @@ def main() -> None:
         a = ap.parse_args(args)
         big(a.runs, a.duration, a.threads)
         return
+    import argparse
+
+    ap = argparse.ArgumentParser(description="Monte Carlo against the single flight")
     # 32 thesis flights (20 min): enough work that the per-call Python part
-    # (scenario, Dataset, CF attributes: ~0.1 s) does not hide the 2-thread scaling.
-    n = int(args[0]) if args else 32
-    dur = float(args[1]) if len(args) > 1 else 1200.0
+    # (scenario, Dataset, CF attributes) does not hide the 2-thread scaling.
+    ap.add_argument("n_runs", nargs="?", type=int, default=32)
+    ap.add_argument("duration_s", nargs="?", type=float, default=1200.0)
+    # On a shared host one round's ratios move by ±15 % from minute to
+    # minute; the median of several rounds is the figure to quote.
+    ap.add_argument("--rounds", type=int, default=5)
+    a = ap.parse_args(args)
+    n, dur = a.n_runs, a.duration_s
     print(f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores")
     text = open(scenario_path("thesis-tc")).read()
-
-    def flight(seconds: float) -> str:
-        return text.replace("duration_s = 1200.0", f"duration_s = {seconds}")
-
-    long = flight(3600.0)
-    cpu_long = min(cpu_and_wall(lambda: _core.scenario_run(long, "thesis-tc"))[0] for _ in range(2))
-    single = 3600.0 * HZ / cpu_long
-    print(f"single 1 h flight: {single / 1e6:.3f} M steps per CPU-s (the reference, 1.00)")
-
-    tiny = flight(1.0)
-    fixed = min(cpu_and_wall(lambda: _core.scenario_run(tiny, "thesis-tc"))[0] for _ in range(3))
-    ten_min = 600.0 * HZ / single + fixed
-    print(f"fixed cost per run: {fixed * 1e3:.1f} ms = {fixed / ten_min:.1%} of a 10-minute flight")
-
-    steps = n * dur * HZ
-    cfg = {"duration_s": dur}
     # The first xarray dataset of a process imports its array back-ends (~1 s).
     insloop.monte_carlo("thesis-tc", 1, config={"duration_s": 1.0}, threads=1)
-    cpu1, wall1 = cpu_and_wall(
-        lambda: insloop.monte_carlo("thesis-tc", n, config=cfg, threads=1, batch_size=n)
-    )
-    per_core = steps / cpu1
+    rounds = []
+    for r in range(a.rounds):
+        f = one_round(text, n, dur)
+        rounds.append(f)
+        print(
+            f"round {r + 1}: single 1 h {f['single']:.3f} M steps per CPU-s;"
+            f" fixed {f['fixed_ms']:.1f} ms ({f['fixed_share']:.1%} of 10 min);"
+            f" {n} x {dur:.0f} s on 1 thread {f['mc1']:.3f} M = {f['ratio1']:.2f} x single;"
+            f" 2 threads {f['speedup2']:.2f} x (CPU {f['cpu2_over_cpu1']:.2f} x);"
+            f" type calibration {f['ratio_type']:.2f} x",
+            flush=True,
+        )
+
+    def spread(key: str, fmt: str) -> str:
+        v = sorted(x[key] for x in rounds)
+        return f"{format(statistics.median(v), fmt)} [{format(v[0], fmt)} .. {format(v[-1], fmt)}]"
+
+    print(f"median [min .. max] over {len(rounds)} rounds:")
+    print(f"  single 1 h flight: {spread('single', '.3f')} M steps per CPU-s (the reference, 1.00)")
     print(
-        f"monte_carlo {n} x {dur:.0f} s, 1 thread: {per_core / 1e6:.3f} M steps per CPU-s"
-        f" = {per_core / single:.2f} x single flight (wall {wall1:.1f} s)"
-    )
-    cpu2, wall2 = cpu_and_wall(
-        lambda: insloop.monte_carlo("thesis-tc", n, config=cfg, threads=2, batch_size=n)
+        f"  fixed cost per run: {spread('fixed_ms', '.1f')} ms = {spread('fixed_share', '.1%')} of a 10-minute flight"
     )
     print(
-        f"monte_carlo {n} x {dur:.0f} s, 2 threads: wall {wall2:.1f} s, speed-up {wall1 / wall2:.2f} x"
-        f" (CPU {cpu2:.1f} s)"
-    )
-    typed = dict(cfg, compensation={"calibration": "type"})
-    cpu_t, _ = cpu_and_wall(
-        lambda: insloop.monte_carlo("thesis-tc", n, config=typed, threads=1, batch_size=n)
+        f"  monte_carlo {n} x {dur:.0f} s, 1 thread: {spread('ratio1', '.2f')} x single flight per CPU-s"
     )
     print(
-        f"  the same with compensation.calibration = 'type' (one chamber run, cached):"
-        f" {steps / cpu_t / 1e6:.3f} M steps per CPU-s = {steps / cpu_t / single:.2f} x single flight"
+        f"  monte_carlo {n} x {dur:.0f} s, 2 threads: speed-up {spread('speedup2', '.2f')} x (CPU {spread('cpu2_over_cpu1', '.2f')} x that of 1 thread)"
     )
-    goal = 1000 * 3600 * HZ / (steps / wall2)
-    print(f"1000 x 1 h extrapolated from this 2-thread rate: {goal / 60:.1f} min (goal 3 min)")
+    print(
+        f"  with compensation.calibration = 'type' (one chamber run, cached): {spread('ratio_type', '.2f')} x single flight"
+    )
+    print(
+        f"  1000 x 1 h extrapolated from the 2-thread rate: {spread('goal_min', '.1f')} min (goal 3 min)"
+    )
     rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"peak RSS of this process: {rss_mb:.0f} MB")
 

@@ -200,8 +200,10 @@ class McAccumulator:
     @property
     def runs_done(self) -> int: ...
     def missing(self) -> list[tuple[int, int]]: ...
-    def finish(self, percentiles: list[float]) -> dict[str, Any]:
-        """Flat arrays: stats [c*n_t + k], percentiles [(i*n_hist + h)*n_t + k]."""
+    def finish(self, percentiles: list[float], threads: int = 0) -> dict[str, Any]:
+        """Flat arrays: stats [c*n_t + k], percentiles [(i*n_hist + h)*n_t + k];
+        the percentiles computed on `threads` threads (0 = all cores), the same
+        values on any count."""
 
 # ---- closed loop: crates/insloop-py/src/sim.rs ----
 

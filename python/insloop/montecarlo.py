@@ -416,7 +416,9 @@ def monte_carlo(
         if bar is not None:
             bar.close()
 
-    res = acc.finish(pcts)
+    # The percentiles of the histogram channels on the threads asked for (the
+    # same values on any count).
+    res = acc.finish(pcts, 0 if threads is None else int(threads))
     ds = _dataset(res, kind, config, seed, pcts, percentile_bins, stored if store_runs else None)
     if out is not None:
         to_netcdf(ds, out / "result.nc")

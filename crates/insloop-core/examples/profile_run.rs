@@ -72,7 +72,7 @@ fn main() {
         text.push('\n');
         for (i, t) in out.t_s.iter().enumerate() {
             text.push_str(&format!("{:016x}", t.to_bits()));
-            for c in &out.data {
+            for c in out.columns() {
                 text.push_str(&format!(" {:016x}", c[i].to_bits()));
             }
             text.push('\n');

@@ -45,7 +45,7 @@ fn faulty(run: u64) -> insloop_core::Result<RunOutput> {
         }
         9 => {
             let mut o = synthetic(run)?;
-            o.data[1][4] = f64::NAN;
+            o.column_mut(1)[4] = f64::NAN;
             Ok(o)
         }
         _ => synthetic(run),
@@ -99,6 +99,31 @@ fn assert_same(a: &Summary, b: &Summary) {
 }
 
 #[test]
+fn percentile_table_is_each_channel_s_percentiles_on_any_thread_count() {
+    // The table of every histogram channel, laid out [(i * n_hist + h) * n_t + k],
+    // holds what `percentiles` gives channel by channel, bit for bit, however
+    // many threads share out the channels.
+    let s = summary(synthetic, 29, 29, 1, false);
+    let ps = [0.0, 0.5, 0.95, 1.0];
+    let n_h = s.layout.as_ref().unwrap().hist.len();
+    assert!(
+        n_h >= 2,
+        "the synthetic runs give several histogram channels"
+    );
+    let one = s.percentile_table(&ps, 1).unwrap();
+    let two = s.percentile_table(&ps, 2).unwrap();
+    let b = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(b(&one), b(&two));
+    assert_eq!(one.len(), ps.len() * n_h * N_T);
+    for h in 0..n_h {
+        for (i, col) in s.percentiles(h, &ps).iter().enumerate() {
+            let at = (i * n_h + h) * N_T;
+            assert_eq!(b(&one[at..at + N_T]), b(col), "p {} channel {h}", ps[i]);
+        }
+    }
+}
+
+#[test]
 fn dyadic_decomposition() {
     assert_eq!(dyadic_blocks(0..6), vec![(0, 2), (4, 1)]);
     assert_eq!(dyadic_blocks(3..12), vec![(3, 0), (4, 2), (8, 2)]);
@@ -133,7 +158,7 @@ fn moments_match_two_pass_reference() {
     let rms = s.rms();
     for c in 0..3 {
         for k in 0..N_T {
-            let x: Vec<f64> = runs.iter().map(|o| o.data[c][k]).collect();
+            let x: Vec<f64> = runs.iter().map(|o| o.column(c)[k]).collect();
             let m = x.iter().sum::<f64>() / n as f64;
             let v = x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1) as f64;
             let r = (x.iter().map(|v| v * v).sum::<f64>() / n as f64).sqrt();
@@ -231,7 +256,7 @@ fn failures_are_recorded_and_the_others_finish() {
     // Statistics of the survivors equal those of running only them.
     let ok: Vec<u64> = (0..n).filter(|r| ![3, 5, 7, 9, 11].contains(r)).collect();
     let runs: Vec<RunOutput> = ok.iter().map(|r| synthetic(*r).unwrap()).collect();
-    let m: f64 = runs.iter().map(|o| o.data[1][4]).sum::<f64>() / ok.len() as f64;
+    let m: f64 = runs.iter().map(|o| o.column(1)[4]).sum::<f64>() / ok.len() as f64;
     assert!((s.mean()[1][4] - m).abs() < 1e-15);
     // Identical across splits with failures too.
     assert_same(&s, &summary(faulty, n, 3, 1, true));

@@ -5,7 +5,7 @@
 use crate::convert::dict_to_table;
 use crate::errors::{bad_arg, to_py};
 use insloop_core::montecarlo::{
-    kinds, run_batch_with, serial, Accumulator, BatchConfig, BatchStats, Control, RunKind,
+    kinds, run_batch_with, serial, Accumulator, BatchConfig, BatchStats, Control, RunKind, Stat,
 };
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
@@ -167,7 +167,7 @@ fn mc_run_batch<'py>(
                         .stats
                         .iter()
                         .flat_map(move |s| std::iter::repeat_n(s.1, n_t));
-                    o.data.iter().flatten().copied().chain(consts)
+                    o.columns().flatten().copied().chain(consts)
                 })
                 .collect();
             d.set_item("names", names)?;
@@ -248,10 +248,12 @@ impl McAccumulator {
     }
     /// The statistics as flat arrays (the Python layer shapes them):
     /// channel-major `[c * n_t + k]`, percentiles `[(i * n_hist + h) * n_t + k]`.
+    #[pyo3(signature = (percentiles, threads = 0))]
     fn finish<'py>(
         &mut self,
         py: Python<'py>,
         percentiles: Vec<f64>,
+        threads: usize,
     ) -> PyResult<Bound<'py, PyDict>> {
         let acc = self
             .inner
@@ -274,29 +276,21 @@ impl McAccumulator {
         d.set_item("names", lay.names.clone())?;
         let hist_names: Vec<String> = lay.hist.iter().map(|&c| lay.names[c].clone()).collect();
         d.set_item("hist_names", hist_names)?;
-        // Sized once: collecting a flatten grows the vector by doubling
-        // (copies and fresh pages: a tenth of a second for a 20-min layout).
-        let flat = |v: Vec<Vec<f64>>| {
-            let mut out = Vec::with_capacity(v.iter().map(Vec::len).sum());
-            v.iter().for_each(|c| out.extend_from_slice(c));
-            out
-        };
-        d.set_item("mean", flat(s.mean()).into_pyarray(py))?;
-        d.set_item("std", flat(s.std()).into_pyarray(py))?;
-        d.set_item("rms", flat(s.rms()).into_pyarray(py))?;
-        d.set_item("min", flat(s.min()).into_pyarray(py))?;
-        d.set_item("max", flat(s.max()).into_pyarray(py))?;
-        // [percentile][histogram channel][time]; each histogram scanned
-        // once for every percentile.
+        // The flat tables straight from the statistics (no per-channel
+        // vectors in between), the percentiles' histogram channels on all
+        // cores, without the GIL.
         let ps: Vec<f64> = percentiles.iter().map(|p| p / 100.0).collect();
-        let (n_h, n_t) = (lay.hist.len(), lay.t_s.len());
-        let mut pc = vec![f64::NAN; ps.len() * n_h * n_t];
-        for h in 0..n_h {
-            for (i, v) in s.percentiles(h, &ps).into_iter().enumerate() {
-                let at = (i * n_h + h) * n_t;
-                pc[at..at + n_t].copy_from_slice(&v);
-            }
+        let (tables, pc) = py
+            .detach(|| {
+                let tables =
+                    [Stat::Mean, Stat::Std, Stat::Rms, Stat::Min, Stat::Max].map(|k| s.flat(k));
+                s.percentile_table(&ps, threads).map(|pc| (tables, pc))
+            })
+            .map_err(to_py)?;
+        for (name, t) in ["mean", "std", "rms", "min", "max"].into_iter().zip(tables) {
+            d.set_item(name, t.into_pyarray(py))?;
         }
+        // [percentile][histogram channel][time].
         d.set_item("percentiles", pc.into_pyarray(py))?;
         let mut bw = Vec::with_capacity(lay.hist.len() * lay.t_s.len());
         (0..lay.hist.len()).for_each(|h| bw.extend(s.percentile_bin_width(h)));

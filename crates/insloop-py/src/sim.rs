@@ -4,7 +4,7 @@ use crate::errors::to_py;
 use insloop_core::sim::{run, RunStatus, Scenario};
 use numpy::PyArray1;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PySlice};
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(scenario_resolve, m)?)?;
@@ -63,23 +63,31 @@ fn scenario_run<'py>(
     // Ctrl-C ends the run early with status "interrupted"; the Python side
     // raises KeyboardInterrupt carrying the partial result.
     let (out, _interrupt) = crate::interrupt::run(py, || run(&sc, run_index));
-    let out = out.map_err(|e| to_py(e.in_source(source)))?;
+    let mut out = out.map_err(|e| to_py(e.in_source(source)))?;
     let d = PyDict::new(py);
     let status = out.status.clone().unwrap_or(RunStatus::Ok);
     d.set_item("status", status.name())?;
     d.set_item("status_text", status.describe())?;
     let t_end = status.t_s().unwrap_or(f64::NAN);
     d.set_item("status_t_s", t_end)?;
-    d.set_item("t_s", PyArray1::from_vec(py, out.t_s))?;
-    let ch = PyDict::new(py);
-    for (name, data) in out.names.iter().zip(out.data) {
-        ch.set_item(*name, PyArray1::from_vec(py, data))?;
-    }
-    d.set_item("channels", ch)?;
     let stats = PyDict::new(py);
     for (name, v) in &out.stats {
         stats.set_item(*name, *v)?;
     }
     d.set_item("stats", stats)?;
+    let n = out.len();
+    let names = std::mem::take(&mut out.names);
+    d.set_item("t_s", PyArray1::from_vec(py, std::mem::take(&mut out.t_s)))?;
+    // The record's one block, handed over without a copy; each channel is
+    // a view of its part.
+    let (values, stride) = out.into_strided();
+    let block = PyArray1::from_vec(py, values);
+    let ch = PyDict::new(py);
+    for (c, name) in names.iter().enumerate() {
+        let at = (c * stride) as isize;
+        let view = block.get_item(PySlice::new(py, at, at + n as isize, 1))?;
+        ch.set_item(*name, view)?;
+    }
+    d.set_item("channels", ch)?;
     Ok(d)
 }

@@ -182,31 +182,35 @@ where
                     self.fail(run, s.name(), s.describe());
                     Moments::default()
                 }
-                _ => match stats::flatten(&out) {
-                    Err((kind, reason)) => {
-                        self.fail(run, &kind, reason);
-                        Moments::default()
-                    }
-                    Ok((lay, x)) => {
-                        let reference = self.layout.get_or_init(|| lay.clone());
-                        if !reference.same(&lay) {
-                            let mut m = self.mismatch.lock().unwrap_or_else(|e| e.into_inner());
-                            m.get_or_insert_with(|| {
+                _ => {
+                    // The statistics take the record's block; a stored run is a copy.
+                    let kept = self.cfg.store_runs.then(|| out.clone());
+                    match stats::flatten(out) {
+                        Err((kind, reason)) => {
+                            self.fail(run, &kind, reason);
+                            Moments::default()
+                        }
+                        Ok((lay, x)) => {
+                            let reference = self.layout.get_or_init(|| lay.clone());
+                            if !reference.same(&lay) {
+                                let mut m = self.mismatch.lock().unwrap_or_else(|e| e.into_inner());
+                                m.get_or_insert_with(|| {
                                 format!("run {run}: output times or channel names differ from other runs")
                             });
-                            Moments::default()
-                        } else {
-                            self.slot().add_run(run, &lay, &x, self.cfg.percentile_bins);
-                            if self.cfg.store_runs {
-                                self.outputs
-                                    .lock()
-                                    .unwrap_or_else(|e| e.into_inner())
-                                    .push((run, out));
+                                Moments::default()
+                            } else {
+                                self.slot().add_run(run, &lay, &x, self.cfg.percentile_bins);
+                                if let Some(out) = kept {
+                                    self.outputs
+                                        .lock()
+                                        .unwrap_or_else(|e| e.into_inner())
+                                        .push((run, out));
+                                }
+                                Moments::leaf_owned(x)
                             }
-                            Moments::leaf_owned(x)
                         }
                     }
-                },
+                }
             },
         };
         if let Some(d) = self.ctl.done {
@@ -501,6 +505,18 @@ impl Accumulator {
     }
 }
 
+/// A statistic over runs of every channel at every time ([`Summary::flat`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stat {
+    Mean,
+    /// Sample standard deviation √(M2/(n−1)).
+    Std,
+    /// √(Σx²/n).
+    Rms,
+    Min,
+    Max,
+}
+
 /// Final statistics of a Monte Carlo.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Summary {
@@ -517,43 +533,59 @@ impl Summary {
     pub fn failures(&self) -> &[Failure] {
         &self.spread.failures
     }
-    fn per_channel(&self, f: impl Fn(usize) -> f64) -> Vec<Vec<f64>> {
+    fn per_channel(&self, stat: Stat) -> Vec<Vec<f64>> {
         match &self.layout {
             None => Vec::new(),
-            Some(l) => (0..l.n_c())
-                .map(|c| (0..l.n_t()).map(|k| f(c * l.n_t() + k)).collect())
+            Some(l) if l.n_t() == 0 => vec![Vec::new(); l.n_c()],
+            Some(l) => self
+                .flat(stat)
+                .chunks_exact(l.n_t())
+                .map(<[f64]>::to_vec)
+                .collect(),
+        }
+    }
+    /// `stat` of every channel at every time, flat channel-major
+    /// `[c * n_t + k]` (empty without a layout): the values of
+    /// [`Summary::mean`] and the others, in one vector.
+    pub fn flat(&self, stat: Stat) -> Vec<f64> {
+        if self.layout.is_none() {
+            return Vec::new();
+        }
+        let (mean, m2) = (&self.moments.mean, &self.moments.m2);
+        let n = self.moments.n;
+        match stat {
+            Stat::Mean => mean.clone(),
+            Stat::Min => self.spread.min.clone(),
+            Stat::Max => self.spread.max.clone(),
+            // Sample standard deviation √(M2/(n−1)) (NaN for fewer than 2 runs).
+            Stat::Std if n < 2 => vec![f64::NAN; mean.len()],
+            Stat::Std => m2.iter().map(|q| (q / (n - 1) as f64).sqrt()).collect(),
+            // RMS over runs √(Σx²/n) = √(x̄² + M2/n): a sum of non-negative
+            // terms, so no cancellation.
+            Stat::Rms => mean
+                .iter()
+                .zip(m2)
+                .map(|(m, q)| (m * m + q / n as f64).sqrt())
                 .collect(),
         }
     }
     /// Mean over runs, `[channel][time]`.
     pub fn mean(&self) -> Vec<Vec<f64>> {
-        self.per_channel(|i| self.moments.mean[i])
+        self.per_channel(Stat::Mean)
     }
     /// Sample standard deviation √(M2/(n−1)) (NaN for fewer than 2 runs).
     pub fn std(&self) -> Vec<Vec<f64>> {
-        let n = self.moments.n;
-        self.per_channel(|i| {
-            if n < 2 {
-                f64::NAN
-            } else {
-                (self.moments.m2[i] / (n - 1) as f64).sqrt()
-            }
-        })
+        self.per_channel(Stat::Std)
     }
-    /// RMS over runs √(Σx²/n) = √(x̄² + M2/n): a sum of non-negative terms,
-    /// so no cancellation.
+    /// RMS over runs √(Σx²/n) = √(x̄² + M2/n).
     pub fn rms(&self) -> Vec<Vec<f64>> {
-        let n = self.moments.n as f64;
-        self.per_channel(|i| {
-            let m = self.moments.mean[i];
-            (m * m + self.moments.m2[i] / n).sqrt()
-        })
+        self.per_channel(Stat::Rms)
     }
     pub fn min(&self) -> Vec<Vec<f64>> {
-        self.per_channel(|i| self.spread.min[i])
+        self.per_channel(Stat::Min)
     }
     pub fn max(&self) -> Vec<Vec<f64>> {
-        self.per_channel(|i| self.spread.max[i])
+        self.per_channel(Stat::Max)
     }
     /// Percentile p ∈ [0, 1] of histogram channel `h` (an index into
     /// `layout.hist`) at every time.
@@ -585,6 +617,32 @@ impl Summary {
             }
         }
         out
+    }
+    /// Percentiles `ps` of every histogram channel at every time, flat
+    /// `[(i * n_hist + h) * n_t + k]`, the channels shared out over
+    /// `threads` threads (0 = all cores): each value is that of
+    /// [`Summary::percentiles`], a function of one histogram, so the table
+    /// is the same on any thread count.
+    pub fn percentile_table(&self, ps: &[f64], threads: usize) -> Result<Vec<f64>> {
+        use rayon::prelude::*;
+        let Some(l) = &self.layout else {
+            return Ok(Vec::new());
+        };
+        let (n_h, n_t) = (l.hist.len(), l.n_t());
+        let per: Vec<Vec<Vec<f64>>> = pool(threads)?.install(|| {
+            (0..n_h)
+                .into_par_iter()
+                .map(|h| self.percentiles(h, ps))
+                .collect()
+        });
+        let mut out = vec![f64::NAN; ps.len() * n_h * n_t];
+        for (h, rows) in per.into_iter().enumerate() {
+            for (i, v) in rows.into_iter().enumerate() {
+                let at = (i * n_h + h) * n_t;
+                out[at..at + n_t].copy_from_slice(&v);
+            }
+        }
+        Ok(out)
     }
     /// Bin width of histogram channel `h` at every time (the error bound of
     /// its percentiles).

@@ -54,38 +54,25 @@ impl Layout {
     }
 }
 
-/// Check a run's output and flatten it channel-major (`c * n_t + k`), with the
-/// derived horizontal error appended. `Err` is the reason the run counts as
+/// Check a run's output and flatten it channel-major (`c * n_t + k`), with
+/// the run's scalars as constant channels and the derived horizontal error
+/// appended. The record's block is taken as it is (no copy: see
+/// [`RunOutput::into_channel_major`]). `Err` is the reason the run counts as
 /// failed (a non-finite value is a divergence the run did not report).
-pub(crate) fn flatten(o: &RunOutput) -> Result<(Layout, Vec<f64>), (String, String)> {
+pub(crate) fn flatten(o: RunOutput) -> Result<(Layout, Vec<f64>), (String, String)> {
     let n_t = o.t_s.len();
-    if o.data.len() != o.names.len() {
-        return Err((
-            "invalid_output".into(),
-            format!("{} channels for {} names", o.data.len(), o.names.len()),
-        ));
-    }
     if n_t == 0 {
         return Err(("invalid_output".into(), "no output samples".into()));
     }
-    let mut names: Vec<String> = o.names.iter().map(|s| s.to_string()).collect();
-    let mut values = Vec::with_capacity((names.len() + o.stats.len() + 1) * n_t);
-    for (name, ch) in o.names.iter().zip(&o.data) {
-        if ch.len() != n_t {
-            return Err((
-                "invalid_output".into(),
-                format!("channel {name}: {} samples for {n_t} times", ch.len()),
-            ));
-        }
+    for (name, ch) in o.names.iter().zip(o.columns()) {
         if let Some(k) = ch.iter().position(|x| !x.is_finite()) {
             return Err((
                 "diverged".into(),
                 format!("non-finite {name} at t = {:.2} s", o.t_s[k]),
             ));
         }
-        values.extend_from_slice(ch);
     }
-    // A run's scalars are channels of their constant value here.
+    let mut names: Vec<String> = o.names.iter().map(|s| s.to_string()).collect();
     for &(name, v) in &o.stats {
         if !v.is_finite() {
             return Err((
@@ -93,16 +80,35 @@ pub(crate) fn flatten(o: &RunOutput) -> Result<(Layout, Vec<f64>), (String, Stri
                 format!("non-finite {name} at t = {:.2} s", o.t_s[0]),
             ));
         }
+    }
+    let at = |name: &str| o.names.iter().position(|c| *c == name);
+    let horizontal = match (at("err_east_m"), at("err_north_m"), at(HORIZONTAL)) {
+        (Some(e), Some(n), None) => Some((e, n)),
+        _ => None,
+    };
+    let stats = o.stats.clone();
+    let t_s = o.t_s.clone();
+    let mut values = o.into_channel_major();
+    values.reserve_exact((stats.len() + usize::from(horizontal.is_some())) * n_t);
+    // A run's scalars are channels of their constant value here.
+    for &(name, v) in &stats {
         names.push(name.to_string());
         values.resize(values.len() + n_t, v);
     }
-    if let (Some(e), Some(n)) = (o.channel("err_east_m"), o.channel("err_north_m")) {
-        if o.channel(HORIZONTAL).is_none() {
-            names.push(HORIZONTAL.to_string());
-            values.extend(e.iter().zip(n).map(|(e, n)| e.hypot(*n)));
+    if let Some((ie, in_)) = horizontal {
+        names.push(HORIZONTAL.to_string());
+        let at = values.len();
+        values.resize(at + n_t, 0.0);
+        let (head, h) = values.split_at_mut(at);
+        let (e, n) = (
+            &head[ie * n_t..(ie + 1) * n_t],
+            &head[in_ * n_t..(in_ + 1) * n_t],
+        );
+        for ((h, e), n) in h.iter_mut().zip(e).zip(n) {
+            *h = e.hypot(*n);
         }
     }
-    Ok((Layout::with_names(o.t_s.clone(), names), values))
+    Ok((Layout::with_names(t_s, names), values))
 }
 
 /// Count, mean and M2 = Σ(x − mean)² of every channel at every time over a
@@ -345,23 +351,88 @@ impl Counts {
     /// Count `n` more values in bin `i`.
     #[inline]
     pub fn add(&mut self, i: usize, n: u32) {
-        match self {
+        // The common case in line; a count that outgrows its width goes
+        // through the out-of-line widening (once or twice a histogram).
+        let fits = match self {
             Self::U8(v) => match u8::try_from(u32::from(v[i]) + n) {
-                Ok(s) => v[i] = s,
-                Err(_) => {
-                    *self = Self::U16(v.iter().map(|&c| u16::from(c)).collect());
-                    self.add(i, n);
+                Ok(s) => {
+                    v[i] = s;
+                    true
                 }
+                Err(_) => false,
             },
             Self::U16(v) => match u16::try_from(u32::from(v[i]) + n) {
-                Ok(s) => v[i] = s,
-                Err(_) => {
-                    let mut w: Vec<u32> = v.iter().map(|&c| u32::from(c)).collect();
-                    w[i] += n;
-                    *self = Self::U32(w);
+                Ok(s) => {
+                    v[i] = s;
+                    true
                 }
+                Err(_) => false,
             },
+            Self::U32(v) => {
+                v[i] += n;
+                true
+            }
+        };
+        if !fits {
+            self.widen_add(i, n);
+        }
+    }
+    /// [`Counts::add`] of a count its width cannot hold: the next width.
+    #[cold]
+    #[inline(never)]
+    fn widen_add(&mut self, i: usize, n: u32) {
+        match self {
+            Self::U8(v) => {
+                *self = Self::U16(v.iter().map(|&c| u16::from(c)).collect());
+                self.add(i, n);
+            }
+            Self::U16(v) => {
+                let mut w: Vec<u32> = v.iter().map(|&c| u32::from(c)).collect();
+                w[i] += n;
+                *self = Self::U32(w);
+            }
             Self::U32(v) => v[i] += n,
+        }
+    }
+    /// Add `o`'s counts to bins `at..at + o.len()`: the state adding them
+    /// bin by bin reaches (the width is that of the largest count, a
+    /// function of the counts), in one pass per width instead of one
+    /// width dispatch per bin.
+    pub fn add_range(&mut self, at: usize, o: &Counts) {
+        let n = o.len();
+        if n == 0 {
+            return;
+        }
+        let top = each!(&*self, a => each!(o, b => a[at..at + n]
+            .iter()
+            .zip(b.iter())
+            .map(|(&x, &y)| u64::from(x) + u64::from(y))
+            .max()
+            .unwrap_or(0)));
+        if top > u64::from(u16::MAX) {
+            if !matches!(self, Self::U32(_)) {
+                *self = Self::U32(self.iter().collect());
+            }
+        } else if top > u64::from(u8::MAX) {
+            if let Self::U8(v) = self {
+                *self = Self::U16(v.iter().map(|&c| u16::from(c)).collect());
+            }
+        }
+        fn add<A: Copy + std::ops::AddAssign + From<B>, B: Copy>(a: &mut [A], b: &[B]) {
+            for (x, &y) in a.iter_mut().zip(b) {
+                *x += A::from(y);
+            }
+        }
+        match (self, o) {
+            (Self::U8(a), Self::U8(b)) => add(&mut a[at..at + n], b),
+            (Self::U16(a), Self::U8(b)) => add(&mut a[at..at + n], b),
+            (Self::U16(a), Self::U16(b)) => add(&mut a[at..at + n], b),
+            (Self::U32(a), Self::U8(b)) => add(&mut a[at..at + n], b),
+            (Self::U32(a), Self::U16(b)) => add(&mut a[at..at + n], b),
+            (Self::U32(a), Self::U32(b)) => add(&mut a[at..at + n], b),
+            // `o` wider than the sums' width would hold a count the sums
+            // exceed: widened above.
+            _ => unreachable!("the width holds the largest sum"),
         }
     }
     /// Bin `i`'s count, leaving 0.
@@ -529,9 +600,13 @@ impl Hist {
             // `o` falls inside this histogram's bins at its width: add its
             // counts in place (the common case once the ranges have settled).
             let ko = ((e - o.exp) as u32).min(63);
-            for (i, n) in o.counts.iter().enumerate() {
-                self.counts
-                    .add((((o.lo + i as i64) >> ko) - self.lo) as usize, n);
+            if ko == 0 {
+                self.counts.add_range((o.lo - self.lo) as usize, &o.counts);
+            } else {
+                for (i, n) in o.counts.iter().enumerate() {
+                    self.counts
+                        .add((((o.lo + i as i64) >> ko) - self.lo) as usize, n);
+                }
             }
             self.efloor = efloor;
             return;
@@ -541,12 +616,8 @@ impl Hist {
         let lo = la.min(lb);
         let hi = (la + ca.len() as i64 - 1).max(lb + cb.len() as i64 - 1);
         let mut c = Counts::zeros((hi - lo + 1) as usize);
-        for (i, n) in ca.iter().enumerate() {
-            c.add((la - lo) as usize + i, n);
-        }
-        for (i, n) in cb.iter().enumerate() {
-            c.add((lb - lo) as usize + i, n);
-        }
+        c.add_range((la - lo) as usize, &ca);
+        c.add_range((lb - lo) as usize, &cb);
         *self = Hist {
             exp: e,
             lo,
@@ -1023,6 +1094,37 @@ mod tests {
     /// Counts widen 8 → 16 → 32 bits at the first count above 255 and
     /// 65 535, whether it is reached by adding, merging or binning at once,
     /// and the histogram is the same either way (and from 32-bit counts).
+    /// `add_range` reaches the state of adding the same counts bin by bin
+    /// ([`Counts::add`]) for every pair of widths, with and without a sum
+    /// that outgrows the width, at any offset.
+    #[test]
+    fn add_range_is_adding_bin_by_bin() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for case in 0..400 {
+            let len = rng.random_range(1..40usize);
+            // Halves of 300 and 70 000 fit a width their sums can outgrow.
+            let scale = [200u32, 300, 60_000, 70_000, 1 << 20][case % 5];
+            let mk = |n: usize, rng: &mut rand_chacha::ChaCha8Rng| {
+                let mut c = Counts::zeros(n);
+                for i in 0..n {
+                    c.add(i, rng.random_range(0..=scale / 2 + 1));
+                }
+                c
+            };
+            let base = mk(len, &mut rng);
+            let n_o = rng.random_range(0..=len);
+            let o = mk(n_o, &mut rng);
+            let at = rng.random_range(0..=len - o.len());
+            let mut by_bin = base.clone();
+            for (i, n) in o.iter().enumerate() {
+                by_bin.add(at + i, n);
+            }
+            let mut ranged = base.clone();
+            ranged.add_range(at, &o);
+            assert_eq!(ranged, by_bin, "case {case}");
+        }
+    }
+
     #[test]
     fn counts_widen_alike_on_every_path() {
         let bins = 16;

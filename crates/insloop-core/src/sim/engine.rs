@@ -146,7 +146,16 @@ impl Sim {
         if self.navigator.aiding().is_some() {
             names.extend(channels::FILTER_CHANNELS.iter().map(|c| c.name));
         }
-        let mut out = StagedOutput::new(names, self.steps / self.every + 2);
+        // Row 0 and one every `every` steps: exactly the rows a complete
+        // run fills, so a Monte Carlo takes the block as it is. The spare
+        // room is for what a Monte Carlo appends as channels: the run's
+        // scalars and the horizontal error (`montecarlo::stats::flatten`).
+        let spare = if self.with_stats {
+            channels::STAT_CHANNELS.len()
+        } else {
+            0
+        } + 1;
+        let mut out = StagedOutput::new(names, self.steps / self.every + 1, spare);
         // The thermal stage's state at t = 0 for the first row. Row 0 has no
         // sensor interval behind it: it is held back until the first interval
         // is done and takes its errors (a backward hold), so every row is finite.

@@ -53,13 +53,22 @@ impl RunStatus {
     }
 }
 
-/// Channels recorded at the output rate: `data[c][k]` is channel `names[c]`
-/// at time `t_s[k]`. Names are those of DESIGN.md §8 (units in the names).
+/// Channels recorded at the output rate: channel `names[c]` at time
+/// `t_s[k]` is `column(c)[k]`. Names are those of DESIGN.md §8 (units in
+/// the names).
+///
+/// The values are one channel-major block, each channel a run of `stride`
+/// places of which the first `len()` are filled: one allocation a run
+/// instead of one per channel, and a Monte Carlo takes the block as it is
+/// ([`RunOutput::into_channel_major`]) instead of copying the channels into
+/// one (a copy and ≈ 1 700 fresh pages per 20-min run).
 #[derive(Clone, Debug, Default)]
 pub struct RunOutput {
     pub t_s: Vec<f64>,
     pub names: Vec<&'static str>,
-    pub data: Vec<Vec<f64>>,
+    /// `values[c * stride + k]`, k < `t_s.len()` ≤ `stride`.
+    values: Vec<f64>,
+    stride: usize,
     /// Per-run statistics (name, value), e.g. the `stat_…` sensor-error
     /// table ([`super::stats`]): one number each, not a channel. A Monte
     /// Carlo treats each as a channel holding that value at every output
@@ -70,29 +79,89 @@ pub struct RunOutput {
 
 impl RunOutput {
     pub fn new(names: Vec<&'static str>, capacity: usize) -> Self {
-        let data = names.iter().map(|_| Vec::with_capacity(capacity)).collect();
+        Self::with_spare(names, capacity, 0)
+    }
+    /// As [`RunOutput::new`], with room reserved for `spare` more channels
+    /// of `capacity` rows after the block (untouched, so no memory is used
+    /// unless a Monte Carlo appends its derived channels there).
+    pub fn with_spare(names: Vec<&'static str>, capacity: usize, spare: usize) -> Self {
+        let stride = capacity.max(1);
+        // Zeroed (calloc): fresh pages stay unmapped until written.
+        let mut values = vec![0.0; (names.len() + spare) * stride];
+        values.truncate(names.len() * stride);
         Self {
-            t_s: Vec::with_capacity(capacity),
+            t_s: Vec::with_capacity(stride),
             names,
-            data,
+            values,
+            stride,
             stats: Vec::new(),
             status: None,
         }
+    }
+    /// Make room for at least `rows` rows per channel (rare: a run's row
+    /// count is known when it starts).
+    fn reserve_rows(&mut self, rows: usize) {
+        if rows <= self.stride {
+            return;
+        }
+        let (n_c, len) = (self.names.len(), self.t_s.len());
+        let stride = rows.max(2 * self.stride);
+        let mut values = vec![0.0; n_c * stride];
+        for c in 0..n_c {
+            values[c * stride..c * stride + len]
+                .copy_from_slice(&self.values[c * self.stride..c * self.stride + len]);
+        }
+        self.values = values;
+        self.stride = stride;
     }
     /// Append one output row (values in the order of `names`).
     #[inline]
     pub fn push(&mut self, t_s: f64, row: &[f64]) {
         debug_assert_eq!(row.len(), self.names.len());
+        let k = self.t_s.len();
+        self.reserve_rows(k + 1);
         self.t_s.push(t_s);
-        for (c, v) in self.data.iter_mut().zip(row) {
-            c.push(*v);
+        for (c, v) in row.iter().enumerate() {
+            self.values[c * self.stride + k] = *v;
         }
+    }
+    /// Append `rows` rows given row-major (`rows[r * width + c]`) with their
+    /// times: each channel written in one pass.
+    fn push_rows(&mut self, t_s: &[f64], rows: &[f64]) {
+        let width = self.names.len();
+        debug_assert_eq!(rows.len(), t_s.len() * width);
+        let k = self.t_s.len();
+        self.reserve_rows(k + t_s.len());
+        self.t_s.extend_from_slice(t_s);
+        if width == 0 {
+            return;
+        }
+        for c in 0..width {
+            let col = &mut self.values[c * self.stride + k..c * self.stride + k + t_s.len()];
+            for (v, r) in col.iter_mut().zip(rows.chunks_exact(width)) {
+                *v = r[c];
+            }
+        }
+    }
+    /// Channel `c` (in the order of `names`).
+    pub fn column(&self, c: usize) -> &[f64] {
+        let at = c * self.stride;
+        &self.values[at..at + self.t_s.len()]
+    }
+    /// Channel `c`, to change its values in place.
+    pub fn column_mut(&mut self, c: usize) -> &mut [f64] {
+        let (at, n) = (c * self.stride, self.t_s.len());
+        &mut self.values[at..at + n]
+    }
+    /// Every channel, in the order of `names`.
+    pub fn columns(&self) -> impl ExactSizeIterator<Item = &[f64]> + '_ {
+        (0..self.names.len()).map(|c| self.column(c))
     }
     pub fn channel(&self, name: &str) -> Option<&[f64]> {
         self.names
             .iter()
             .position(|n| *n == name)
-            .map(|i| self.data[i].as_slice())
+            .map(|i| self.column(i))
     }
     pub fn len(&self) -> usize {
         self.t_s.len()
@@ -100,6 +169,26 @@ impl RunOutput {
 
     pub fn is_empty(&self) -> bool {
         self.t_s.is_empty()
+    }
+    /// The values block as it is held: `(values, stride)` with channel c at
+    /// `values[c * stride..c * stride + len()]` (no copy).
+    pub fn into_strided(self) -> (Vec<f64>, usize) {
+        (self.values, self.stride)
+    }
+    /// The values channel-major without gaps (`values[c * len() + k]`),
+    /// taking the block: no copy when the run filled the rows it reserved,
+    /// the channels moved down in place otherwise. Its spare capacity
+    /// ([`RunOutput::with_spare`]) is kept.
+    pub fn into_channel_major(self) -> Vec<f64> {
+        let (n_c, n, stride) = (self.names.len(), self.t_s.len(), self.stride);
+        let mut v = self.values;
+        if n < stride {
+            for c in 1..n_c {
+                v.copy_within(c * stride..c * stride + n, c * n);
+            }
+            v.truncate(n_c * n);
+        }
+        v
     }
 }
 
@@ -122,10 +211,12 @@ pub(crate) struct StagedOutput {
 const STAGE_ROWS: usize = 256;
 
 impl StagedOutput {
-    pub fn new(names: Vec<&'static str>, capacity: usize) -> Self {
+    /// `capacity` rows and room for `spare` more channels
+    /// ([`RunOutput::with_spare`]).
+    pub fn new(names: Vec<&'static str>, capacity: usize, spare: usize) -> Self {
         let width = names.len();
         Self {
-            out: RunOutput::new(names, capacity),
+            out: RunOutput::with_spare(names, capacity, spare),
             width,
             stage_t: Vec::with_capacity(STAGE_ROWS),
             stage: Vec::with_capacity(STAGE_ROWS * width),
@@ -144,10 +235,7 @@ impl StagedOutput {
     }
 
     fn flush(&mut self) {
-        self.out.t_s.extend_from_slice(&self.stage_t);
-        for (c, col) in self.out.data.iter_mut().enumerate() {
-            col.extend(self.stage.chunks_exact(self.width).map(|r| r[c]));
-        }
+        self.out.push_rows(&self.stage_t, &self.stage);
         self.stage_t.clear();
         self.stage.clear();
     }
@@ -178,7 +266,7 @@ mod tests {
             3 * STAGE_ROWS + 7,
         ] {
             let mut direct = RunOutput::new(names.clone(), 4);
-            let mut staged = StagedOutput::new(names.clone(), 4);
+            let mut staged = StagedOutput::new(names.clone(), 4, 2);
             for k in 0..rows {
                 let x = k as f64;
                 let row = [x, -x * 0.5, x.sqrt()];
@@ -188,9 +276,43 @@ mod tests {
             direct.status = Some(RunStatus::Ok);
             let staged = staged.finish(RunStatus::Ok);
             assert_eq!(staged.t_s, direct.t_s, "{rows} rows");
-            assert_eq!(staged.data, direct.data, "{rows} rows");
+            assert!(staged.columns().eq(direct.columns()), "{rows} rows");
+            // Each channel holds what was pushed into it, row by row.
+            let expect = |c: usize, k: usize| {
+                let x = k as f64;
+                [x, -x * 0.5, x.sqrt()][c]
+            };
+            for c in 0..3 {
+                assert_eq!(staged.column(c).len(), rows);
+                assert!((0..rows).all(|k| staged.column(c)[k] == expect(c, k)));
+            }
+            let flat = staged.clone().into_channel_major();
+            assert_eq!(flat.len(), 3 * rows);
+            assert!((0..3).all(|c| (0..rows).all(|k| flat[c * rows + k] == expect(c, k))));
             assert_eq!(staged.names, direct.names);
             assert_eq!(staged.status, direct.status);
         }
+    }
+
+    #[test]
+    fn the_block_is_taken_without_a_copy_when_full() {
+        // A record that filled its reserved rows hands over its block (same
+        // allocation) with the spare channels' room still there.
+        let mut o = RunOutput::with_spare(vec!["a", "b"], 5, 3);
+        for k in 0..5 {
+            o.push(k as f64, &[k as f64, 10.0 + k as f64]);
+        }
+        let ptr = o.column(0).as_ptr();
+        let v = o.into_channel_major();
+        assert_eq!(v.as_ptr(), ptr);
+        assert_eq!(v, [0.0, 1.0, 2.0, 3.0, 4.0, 10.0, 11.0, 12.0, 13.0, 14.0]);
+        assert!(v.capacity() >= 5 * 5);
+        // Short of its rows: the channels close up.
+        let mut o = RunOutput::new(vec!["a", "b"], 5);
+        o.push(0.0, &[1.0, 2.0]);
+        o.push(1.0, &[3.0, 4.0]);
+        o.column_mut(1)[0] = 7.0;
+        assert_eq!(o.channel("b"), Some(&[7.0, 4.0][..]));
+        assert_eq!(o.into_channel_major(), [1.0, 3.0, 7.0, 4.0]);
     }
 }
