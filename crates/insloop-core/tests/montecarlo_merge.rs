@@ -2,7 +2,7 @@
 //! count, batch split and merge order, failure capture, byte round trip.
 
 use insloop_core::montecarlo::{
-    dyadic_blocks, run_batch, serial, Accumulator, BatchConfig, BatchStats, Hist, Summary,
+    dyadic_blocks, run_batch, serial, Accumulator, BatchConfig, BatchStats, Hist, Stat, Summary,
 };
 use insloop_core::rng::stream;
 use insloop_core::sim::{RunOutput, RunStatus};
@@ -121,6 +121,19 @@ fn percentile_table_is_each_channel_s_percentiles_on_any_thread_count() {
             assert_eq!(b(&one[at..at + N_T]), b(col), "p {} channel {h}", ps[i]);
         }
     }
+    // The tables taken from the statistics' vectors are those computed from them.
+    let stats = [Stat::Mean, Stat::Std, Stat::Rms, Stat::Min, Stat::Max];
+    let computed = stats.map(|k| b(&s.flat(k)));
+    for (k, (t, c)) in stats
+        .iter()
+        .zip(s.clone().into_flat().iter().zip(&computed))
+    {
+        assert_eq!(&b(t), c, "{k:?}");
+    }
+    // Fewer than two runs: no standard deviation.
+    let one_run = summary(synthetic, 1, 1, 1, false);
+    assert!(one_run.clone().into_flat()[1].iter().all(|x| x.is_nan()));
+    assert!(one_run.flat(Stat::Std).iter().all(|x| x.is_nan()));
 }
 
 #[test]

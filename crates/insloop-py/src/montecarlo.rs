@@ -5,7 +5,7 @@
 use crate::convert::dict_to_table;
 use crate::errors::{bad_arg, to_py};
 use insloop_core::montecarlo::{
-    kinds, run_batch_with, serial, Accumulator, BatchConfig, BatchStats, Control, RunKind, Stat,
+    kinds, run_batch_with, serial, Accumulator, BatchConfig, BatchStats, Control, RunKind,
 };
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
@@ -276,20 +276,11 @@ impl McAccumulator {
         d.set_item("names", lay.names.clone())?;
         let hist_names: Vec<String> = lay.hist.iter().map(|&c| lay.names[c].clone()).collect();
         d.set_item("hist_names", hist_names)?;
-        // The flat tables straight from the statistics (no per-channel
-        // vectors in between), the percentiles' histogram channels on all
-        // cores, without the GIL.
+        // The percentiles' histogram channels on all cores, without the GIL.
         let ps: Vec<f64> = percentiles.iter().map(|p| p / 100.0).collect();
-        let (tables, pc) = py
-            .detach(|| {
-                let tables =
-                    [Stat::Mean, Stat::Std, Stat::Rms, Stat::Min, Stat::Max].map(|k| s.flat(k));
-                s.percentile_table(&ps, threads).map(|pc| (tables, pc))
-            })
+        let pc = py
+            .detach(|| s.percentile_table(&ps, threads))
             .map_err(to_py)?;
-        for (name, t) in ["mean", "std", "rms", "min", "max"].into_iter().zip(tables) {
-            d.set_item(name, t.into_pyarray(py))?;
-        }
         // [percentile][histogram channel][time].
         d.set_item("percentiles", pc.into_pyarray(py))?;
         let mut bw = Vec::with_capacity(lay.hist.len() * lay.t_s.len());
@@ -297,6 +288,11 @@ impl McAccumulator {
         d.set_item("percentile_bin_width", bw.into_pyarray(py))?;
         let runs: Vec<u64> = s.spread.finals.iter().map(|f| f.0).collect();
         let finals: Vec<f64> = s.spread.finals.iter().flat_map(|f| f.1.clone()).collect();
+        // The flat tables from the statistics' own vectors (no copies).
+        let tables = s.into_flat();
+        for (name, t) in ["mean", "std", "rms", "min", "max"].into_iter().zip(tables) {
+            d.set_item(name, t.into_pyarray(py))?;
+        }
         d.set_item("final_run", runs.into_pyarray(py))?;
         d.set_item("final", finals.into_pyarray(py))?;
         Ok(d)

@@ -569,6 +569,31 @@ impl Summary {
                 .collect(),
         }
     }
+    /// [`Summary::flat`] of `[Mean, Std, Rms, Min, Max]`, taking the
+    /// statistics' own vectors where a table is one of them (the mean, min
+    /// and max as they are, the standard deviation over M2): one new vector
+    /// instead of five, each the size of a run's record.
+    pub fn into_flat(self) -> [Vec<f64>; 5] {
+        if self.layout.is_none() {
+            return Default::default();
+        }
+        let rms = self.flat(Stat::Rms);
+        let std = if self.moments.n < 2 {
+            vec![f64::NAN; self.moments.mean.len()]
+        } else {
+            let d = (self.moments.n - 1) as f64;
+            let mut m2 = self.moments.m2;
+            m2.iter_mut().for_each(|q| *q = (*q / d).sqrt());
+            m2
+        };
+        [
+            self.moments.mean,
+            std,
+            rms,
+            self.spread.min,
+            self.spread.max,
+        ]
+    }
     /// Mean over runs, `[channel][time]`.
     pub fn mean(&self) -> Vec<Vec<f64>> {
         self.per_channel(Stat::Mean)
