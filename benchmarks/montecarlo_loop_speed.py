@@ -118,6 +118,10 @@ def one_round(text: str, n: int, dur: float) -> dict[str, float]:
         "ratio1": steps / cpu1 / single,
         "speedup2": wall1 / wall2,
         "cpu2_over_cpu1": cpu2 / cpu1,
+        # Share of the two cores' wall time spent computing: what the serial
+        # parts and the batch's tail leave idle (the rest of the gap to 2 x
+        # is the per-core cost of two busy cores, cpu2_over_cpu1).
+        "busy2": cpu2 / (2 * wall2),
         "ratio_type": steps / cpu_t / single,
         "goal_min": 1000 * 3600 * HZ / (steps / wall2) / 60,
     }
@@ -159,7 +163,7 @@ def main() -> None:
             f"round {r + 1}: single 1 h {f['single']:.3f} M steps per CPU-s;"
             f" fixed {f['fixed_ms']:.1f} ms ({f['fixed_share']:.1%} of 10 min);"
             f" {n} x {dur:.0f} s on 1 thread {f['mc1']:.3f} M = {f['ratio1']:.2f} x single;"
-            f" 2 threads {f['speedup2']:.2f} x (CPU {f['cpu2_over_cpu1']:.2f} x);"
+            f" 2 threads {f['speedup2']:.2f} x (CPU {f['cpu2_over_cpu1']:.2f} x, busy {f['busy2']:.0%});"
             f" type calibration {f['ratio_type']:.2f} x",
             flush=True,
         )
@@ -177,7 +181,9 @@ def main() -> None:
         f"  monte_carlo {n} x {dur:.0f} s, 1 thread: {spread('ratio1', '.2f')} x single flight per CPU-s"
     )
     print(
-        f"  monte_carlo {n} x {dur:.0f} s, 2 threads: speed-up {spread('speedup2', '.2f')} x (CPU {spread('cpu2_over_cpu1', '.2f')} x that of 1 thread)"
+        f"  monte_carlo {n} x {dur:.0f} s, 2 threads: speed-up {spread('speedup2', '.2f')} x"
+        f" ≈ 2 x busy share of the two cores {spread('busy2', '.0%')}"
+        f" / CPU {spread('cpu2_over_cpu1', '.2f')} x that of 1 thread"
     )
     print(
         f"  with compensation.calibration = 'type' (one chamber run, cached): {spread('ratio_type', '.2f')} x single flight"
