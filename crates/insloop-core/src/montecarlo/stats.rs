@@ -504,11 +504,14 @@ impl Hist {
         let k = ((e - self.exp) as u32).min(63);
         let lo = self.lo >> k;
         let hi = (self.lo + self.counts.len() as i64 - 1) >> k;
-        let mut c = Counts::zeros((hi - lo + 1) as usize);
-        for (i, n) in self.counts.iter().enumerate() {
-            c.add((((self.lo + i as i64) >> k) - lo) as usize, n);
-        }
-        (lo, c)
+        // Summed as u32 and stored in the narrowest width that holds them:
+        // the state adding bin by bin reaches (the width is a function of
+        // the counts), without a width dispatch per bin.
+        let mut c = vec![0u32; (hi - lo + 1) as usize];
+        each!(&self.counts, v => for (i, &n) in v.iter().enumerate() {
+            c[(((self.lo + i as i64) >> k) - lo) as usize] += u32::from(n);
+        });
+        (lo, Counts::from_u32(c))
     }
     fn hi(&self) -> i64 {
         self.lo + self.counts.len() as i64 - 1
