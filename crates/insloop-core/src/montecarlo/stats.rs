@@ -497,6 +497,8 @@ impl Hist {
     pub fn is_empty(&self) -> bool {
         self.counts.is_empty()
     }
+    // `u32::from` is the identity for the 32-bit counts of `each!`.
+    #[allow(clippy::useless_conversion)]
     fn rebinned(&self, e: i32) -> (i64, Counts) {
         if e <= self.exp || self.counts.is_empty() {
             return (self.lo, self.counts.clone());
