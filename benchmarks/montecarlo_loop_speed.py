@@ -150,6 +150,8 @@ def main() -> None:
     # minute; the median of several rounds is the figure to quote.
     ap.add_argument("--rounds", type=int, default=5)
     a = ap.parse_args(args)
+    if a.rounds < 1 or a.n_runs < 1 or a.duration_s <= 0:
+        ap.error("--rounds and N_RUNS must be at least 1, DURATION_S positive")
     n, dur = a.n_runs, a.duration_s
     print(f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores")
     text = open(scenario_path("thesis-tc")).read()

@@ -124,6 +124,28 @@ def test_run_result_contract_and_netcdf(tmp_path):
     assert res.summary()["err_horizontal_m_max"] < 0.1
 
 
+def test_channels_are_separate_views_of_one_record():
+    # The record reaches numpy as one block with each channel a view of its
+    # part: every channel as long as the times, float64, contiguous, no two
+    # overlapping, and writing one leaves its neighbours as they were.
+    from insloop import _core
+    from insloop.scenarios import path as scenario_path
+
+    text = open(scenario_path("ideal-imu")).read()
+    assert "duration_s = 1200.0" in text
+    r = _core.scenario_run(text.replace("duration_s = 1200.0", "duration_s = 20.0"), "ideal-imu")
+    ch = list(r["channels"].values())
+    n = len(r["t_s"])
+    assert n > 2 and len(ch) > 10
+    assert all(c.dtype == np.float64 and c.shape == (n,) and c.flags.c_contiguous for c in ch)
+    assert not any(np.shares_memory(a, b) for a, b in zip(ch[:-1], ch[1:], strict=True))
+    before = [c.copy() for c in ch]
+    ch[3][:] = np.nan
+    assert all(
+        np.array_equal(c, b) for i, (c, b) in enumerate(zip(ch, before, strict=True)) if i != 3
+    )
+
+
 @pytest.mark.parametrize(
     "text,needle",
     [

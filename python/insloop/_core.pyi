@@ -214,7 +214,10 @@ def scenario_resolve(text: str, source: str = "scenario") -> str: ...
 def scenario_run(text: str, source: str = "scenario", run_index: int = 0) -> dict[str, Any]:
     """{"t_s", "channels": {name: array}, "stats": {stat_… name: float},
     "status": "ok" | kind | "interrupted", "status_text", "status_t_s"};
-    Ctrl-C ends the run early with status "interrupted" and what was recorded."""
+    Ctrl-C ends the run early with status "interrupted" and what was recorded.
+    The channels are views of one block (the record, handed over without a
+    copy): a channel kept alone keeps the whole block alive; copy it to keep
+    only that channel."""
 
 def scenario_json_schema() -> str: ...
 def scenario_budget(text: str, source: str = "scenario", step_s: float = 0.1) -> dict[str, Any]: ...

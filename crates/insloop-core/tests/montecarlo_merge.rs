@@ -137,6 +137,33 @@ fn percentile_table_is_each_channel_s_percentiles_on_any_thread_count() {
 }
 
 #[test]
+fn batch_data_with_vectors_of_the_wrong_size_is_refused() {
+    // Bytes that decode but whose vectors do not fit their layout (a
+    // damaged or foreign file) are an error naming the part, not a summary
+    // read out of bounds.
+    let good = run_batch(synthetic, 0..4, &cfg(1)).unwrap();
+    assert!(serial::from_bytes(&serial::to_bytes(&good)).is_ok());
+    let mut bad = good.clone();
+    bad.blocks[0].moments.mean.pop();
+    let e = serial::from_bytes(&serial::to_bytes(&bad))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("block at run 0: mean"), "{e}");
+    let mut bad = good.clone();
+    bad.spread.max.truncate(3);
+    let e = serial::from_bytes(&serial::to_bytes(&bad))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("max holds 3 values"), "{e}");
+    let mut bad = good;
+    bad.spread.finals[1].1.push(0.0);
+    let e = serial::from_bytes(&serial::to_bytes(&bad))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("final values of run 1"), "{e}");
+}
+
+#[test]
 fn dyadic_decomposition() {
     assert_eq!(dyadic_blocks(0..6), vec![(0, 2), (4, 1)]);
     assert_eq!(dyadic_blocks(3..12), vec![(3, 0), (4, 2), (8, 2)]);

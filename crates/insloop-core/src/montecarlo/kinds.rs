@@ -216,7 +216,8 @@ impl StationaryBias {
         let ins = Ins::new(earth, truth, c.algorithm, c.vertical);
         let pert = SensorPerturbation::default();
         let n_out = (self.n_steps / self.every) as usize;
-        let mut out = RunOutput::new(stationary_channels(), n_out);
+        // Room for the horizontal error the statistics append.
+        let mut out = RunOutput::with_spare(stationary_channels(), n_out, 1);
         // Rates: interval k uses the samples at its two ends (the first one
         // is drawn whatever the algorithm, so runs share their streams).
         let first = imu.step_rates(&w, &f, &pert);

@@ -195,8 +195,10 @@ where
                             if !reference.same(&lay) {
                                 let mut m = self.mismatch.lock().unwrap_or_else(|e| e.into_inner());
                                 m.get_or_insert_with(|| {
-                                format!("run {run}: output times or channel names differ from other runs")
-                            });
+                                    format!(
+                                        "run {run}: output times or channel names differ from other runs"
+                                    )
+                                });
                                 Moments::default()
                             } else {
                                 self.slot().add_run(run, &lay, &x, self.cfg.percentile_bins);

@@ -236,6 +236,42 @@ pub fn from_bytes(bytes: &[u8]) -> Result<BatchStats> {
     if r.at != r.b.len() {
         return Err(Error::input("Monte Carlo batch data: trailing bytes"));
     }
+    // Every vector the size its layout gives (the summary indexes them by
+    // channel and time).
+    let (n_c, n_t, n_h) = layout
+        .as_ref()
+        .map_or((0, 0, 0), |l| (l.n_c(), l.n_t(), l.hist.len()));
+    let shape = |what: String, got: usize, want: usize| {
+        if got == want {
+            Ok(())
+        } else {
+            Err(Error::input(format!(
+                "Monte Carlo batch data: {what} holds {got} values for {n_c} channels x {n_t} times"
+            )))
+        }
+    };
+    for b in &blocks {
+        if b.moments.n > 0 {
+            shape(
+                format!("block at run {}: mean", b.start),
+                b.moments.mean.len(),
+                n_c * n_t,
+            )?;
+            shape(
+                format!("block at run {}: M2", b.start),
+                b.moments.m2.len(),
+                n_c * n_t,
+            )?;
+        }
+    }
+    if n > 0 {
+        shape("min".into(), min.len(), n_c * n_t)?;
+        shape("max".into(), max.len(), n_c * n_t)?;
+        shape("histograms".into(), hist.len(), n_h * n_t)?;
+    }
+    for (run, f) in &finals {
+        shape(format!("final values of run {run}"), f.len(), n_c)?;
+    }
     Ok(BatchStats {
         runs,
         percentile_bins,

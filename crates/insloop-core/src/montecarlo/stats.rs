@@ -64,6 +64,16 @@ pub(crate) fn flatten(o: RunOutput) -> Result<(Layout, Vec<f64>), (String, Strin
     if n_t == 0 {
         return Err(("invalid_output".into(), "no output samples".into()));
     }
+    if !o.is_consistent() {
+        return Err((
+            "invalid_output".into(),
+            format!(
+                "{} times or {} channel names changed outside the record's pushes",
+                n_t,
+                o.names.len()
+            ),
+        ));
+    }
     for (name, ch) in o.names.iter().zip(o.columns()) {
         if let Some(k) = ch.iter().position(|x| !x.is_finite()) {
             return Err((
@@ -430,9 +440,14 @@ impl Counts {
             (Self::U32(a), Self::U8(b)) => add(&mut a[at..at + n], b),
             (Self::U32(a), Self::U16(b)) => add(&mut a[at..at + n], b),
             (Self::U32(a), Self::U32(b)) => add(&mut a[at..at + n], b),
-            // `o` wider than the sums' width would hold a count the sums
-            // exceed: widened above.
-            _ => unreachable!("the width holds the largest sum"),
+            // `o` in a wider form than its counts need (only a hand-built
+            // `Counts`: the crate keeps every count vector in its narrowest
+            // width): bin by bin.
+            (s, o) => {
+                for (i, n) in o.iter().enumerate() {
+                    s.add(at + i, n);
+                }
+            }
         }
     }
     /// Bin `i`'s count, leaving 0.
@@ -1096,9 +1111,30 @@ mod tests {
         }
     }
 
-    /// Counts widen 8 → 16 → 32 bits at the first count above 255 and
-    /// 65 535, whether it is reached by adding, merging or binning at once,
-    /// and the histogram is the same either way (and from 32-bit counts).
+    /// A record whose times or names were changed around its pushes is a
+    /// failed run ("invalid_output"), not a panic or a misread block.
+    #[test]
+    fn flatten_refuses_a_record_changed_from_outside() {
+        let mk = || {
+            let mut o = RunOutput::new(vec!["err_east_m", "err_north_m"], 2);
+            o.push(0.0, &[1.0, 2.0]);
+            o.push(1.0, &[3.0, 4.0]);
+            o
+        };
+        let (lay, v) = flatten(mk()).unwrap();
+        assert_eq!(lay.names.last().map(String::as_str), Some(HORIZONTAL));
+        assert_eq!(
+            v,
+            [1.0, 3.0, 2.0, 4.0, 1.0f64.hypot(2.0), 3.0f64.hypot(4.0)]
+        );
+        let mut o = mk();
+        o.t_s.push(2.0);
+        assert_eq!(flatten(o).unwrap_err().0, "invalid_output");
+        let mut o = mk();
+        o.names.push("ins_alt_m");
+        assert_eq!(flatten(o).unwrap_err().0, "invalid_output");
+    }
+
     /// `add_range` reaches the state of adding the same counts bin by bin
     /// ([`Counts::add`]) for every pair of widths, with and without a sum
     /// that outgrows the width, at any offset.
@@ -1107,18 +1143,20 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
         for case in 0..400 {
             let len = rng.random_range(1..40usize);
-            // Halves of 300 and 70 000 fit a width their sums can outgrow.
-            let scale = [200u32, 300, 60_000, 70_000, 1 << 20][case % 5];
-            let mk = |n: usize, rng: &mut rand_chacha::ChaCha8Rng| {
+            // Halves of 300 and 70 000 fit a width their sums can outgrow;
+            // the two scales drawn apart give every pair of widths.
+            let scales = [200u32, 300, 60_000, 70_000, 1 << 20];
+            let (sb, so) = (scales[case % 5], scales[(case / 5) % 5]);
+            let mk = |n: usize, scale: u32, rng: &mut rand_chacha::ChaCha8Rng| {
                 let mut c = Counts::zeros(n);
                 for i in 0..n {
                     c.add(i, rng.random_range(0..=scale / 2 + 1));
                 }
                 c
             };
-            let base = mk(len, &mut rng);
+            let base = mk(len, sb, &mut rng);
             let n_o = rng.random_range(0..=len);
-            let o = mk(n_o, &mut rng);
+            let o = mk(n_o, so, &mut rng);
             let at = rng.random_range(0..=len - o.len());
             let mut by_bin = base.clone();
             for (i, n) in o.iter().enumerate() {
@@ -1128,8 +1166,16 @@ mod tests {
             ranged.add_range(at, &o);
             assert_eq!(ranged, by_bin, "case {case}");
         }
+        // A hand-built `Counts` wider than its counts need: no panic, the
+        // bin-by-bin state.
+        let mut a = Counts::zeros(3);
+        a.add_range(1, &Counts::U16(vec![1, 2]));
+        assert_eq!(a, Counts::U8(vec![0, 1, 2]));
     }
 
+    /// Counts widen 8 → 16 → 32 bits at the first count above 255 and
+    /// 65 535, whether it is reached by adding, merging or binning at once,
+    /// and the histogram is the same either way (and from 32-bit counts).
     #[test]
     fn counts_widen_alike_on_every_path() {
         let bins = 16;

@@ -147,7 +147,9 @@ impl Sim {
             names.extend(channels::FILTER_CHANNELS.iter().map(|c| c.name));
         }
         // Row 0 and one every `every` steps: exactly the rows a complete
-        // run fills, so a Monte Carlo takes the block as it is. The spare
+        // run fills, so a Monte Carlo takes the block as it is (a flight
+        // that ends inside a last partial interval adds one row more and
+        // grows the block once; such a run is not in the statistics). The spare
         // room is for what a Monte Carlo appends as channels: the run's
         // scalars and the horizontal error (`montecarlo::stats::flatten`).
         let spare = if self.with_stats {

@@ -64,7 +64,10 @@ impl RunStatus {
 /// one (a copy and ≈ 1 700 fresh pages per 20-min run).
 #[derive(Clone, Debug, Default)]
 pub struct RunOutput {
+    /// Read-only outside this module (rows are added by [`RunOutput::push`]):
+    /// the row count of every channel.
     pub t_s: Vec<f64>,
+    /// Read-only outside this module: the block holds this many channels.
     pub names: Vec<&'static str>,
     /// `values[c * stride + k]`, k < `t_s.len()` ≤ `stride`.
     values: Vec<f64>,
@@ -142,6 +145,11 @@ impl RunOutput {
                 *v = r[c];
             }
         }
+    }
+    /// Whether the block holds `names.len()` channels of `len()` rows (false
+    /// only if `t_s` or `names` were changed from outside).
+    pub fn is_consistent(&self) -> bool {
+        self.t_s.len() <= self.stride && self.values.len() == self.names.len() * self.stride
     }
     /// Channel `c` (in the order of `names`).
     pub fn column(&self, c: usize) -> &[f64] {
