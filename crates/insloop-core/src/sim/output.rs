@@ -61,7 +61,7 @@ impl RunStatus {
 /// places of which the first `len()` are filled: one allocation a run
 /// instead of one per channel, and a Monte Carlo takes the block as it is
 /// ([`RunOutput::into_channel_major`]) instead of copying the channels into
-/// one (a copy and ≈ 1 700 fresh pages per 20-min run).
+/// one (a copy of ≈ 7 MB per 20-min run).
 #[derive(Clone, Debug, Default)]
 pub struct RunOutput {
     /// Read-only outside this module (rows are added by [`RunOutput::push`]):
