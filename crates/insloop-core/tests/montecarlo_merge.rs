@@ -132,8 +132,14 @@ fn percentile_table_is_each_channel_s_percentiles_on_any_thread_count() {
     }
     // Fewer than two runs: no standard deviation.
     let one_run = summary(synthetic, 1, 1, 1, false);
-    assert!(one_run.clone().into_flat()[1].iter().all(|x| x.is_nan()));
-    assert!(one_run.flat(Stat::Std).iter().all(|x| x.is_nan()));
+    let size = one_run.layout.as_ref().unwrap().n_c() * N_T;
+    for std in [
+        one_run.clone().into_flat()[1].clone(),
+        one_run.flat(Stat::Std),
+    ] {
+        assert_eq!(std.len(), size);
+        assert!(std.iter().all(|x| x.is_nan()));
+    }
 }
 
 #[test]

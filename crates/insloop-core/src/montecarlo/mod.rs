@@ -507,6 +507,17 @@ impl Accumulator {
     }
 }
 
+/// The sample standard deviation √(M2/(n−1)) of `n` runs written over M2
+/// (NaN for fewer than 2 runs).
+fn std_over_m2(m2: &mut [f64], n: u64) {
+    if n < 2 {
+        m2.fill(f64::NAN);
+    } else {
+        let d = (n - 1) as f64;
+        m2.iter_mut().for_each(|q| *q = (*q / d).sqrt());
+    }
+}
+
 /// A statistic over runs of every channel at every time ([`Summary::flat`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Stat {
@@ -559,9 +570,11 @@ impl Summary {
             Stat::Mean => mean.clone(),
             Stat::Min => self.spread.min.clone(),
             Stat::Max => self.spread.max.clone(),
-            // Sample standard deviation √(M2/(n−1)) (NaN for fewer than 2 runs).
-            Stat::Std if n < 2 => vec![f64::NAN; mean.len()],
-            Stat::Std => m2.iter().map(|q| (q / (n - 1) as f64).sqrt()).collect(),
+            Stat::Std => {
+                let mut s = m2.clone();
+                std_over_m2(&mut s, n);
+                s
+            }
             // RMS over runs √(Σx²/n) = √(x̄² + M2/n): a sum of non-negative
             // terms, so no cancellation.
             Stat::Rms => mean
@@ -580,14 +593,8 @@ impl Summary {
             return Default::default();
         }
         let rms = self.flat(Stat::Rms);
-        let std = if self.moments.n < 2 {
-            vec![f64::NAN; self.moments.mean.len()]
-        } else {
-            let d = (self.moments.n - 1) as f64;
-            let mut m2 = self.moments.m2;
-            m2.iter_mut().for_each(|q| *q = (*q / d).sqrt());
-            m2
-        };
+        let mut std = self.moments.m2;
+        std_over_m2(&mut std, self.moments.n);
         [
             self.moments.mean,
             std,

@@ -59,7 +59,7 @@ impl Layout {
 /// appended. The record's block is taken as it is (no copy: see
 /// [`RunOutput::into_channel_major`]). `Err` is the reason the run counts as
 /// failed (a non-finite value is a divergence the run did not report).
-pub(crate) fn flatten(o: RunOutput) -> Result<(Layout, Vec<f64>), (String, String)> {
+pub(crate) fn flatten(mut o: RunOutput) -> Result<(Layout, Vec<f64>), (String, String)> {
     let n_t = o.t_s.len();
     if n_t == 0 {
         return Err(("invalid_output".into(), "no output samples".into()));
@@ -96,7 +96,7 @@ pub(crate) fn flatten(o: RunOutput) -> Result<(Layout, Vec<f64>), (String, Strin
         (Some(e), Some(n), None) => Some((e, n)),
         _ => None,
     };
-    let stats = o.stats.clone();
+    let stats = std::mem::take(&mut o.stats);
     let t_s = o.t_s.clone();
     let mut values = o.into_channel_major();
     values.reserve_exact((stats.len() + usize::from(horizontal.is_some())) * n_t);
@@ -387,21 +387,23 @@ impl Counts {
             self.widen_add(i, n);
         }
     }
-    /// [`Counts::add`] of a count its width cannot hold: the next width.
+    /// [`Counts::add`] of a count its width cannot hold: widened to hold it.
     #[cold]
     #[inline(never)]
     fn widen_add(&mut self, i: usize, n: u32) {
-        match self {
-            Self::U8(v) => {
+        self.widen_to(u64::from(self.get(i)) + u64::from(n));
+        self.add(i, n);
+    }
+    /// The narrowest width at least this one's that holds `top`.
+    fn widen_to(&mut self, top: u64) {
+        if top > u64::from(u16::MAX) {
+            if !matches!(self, Self::U32(_)) {
+                *self = Self::U32(self.iter().collect());
+            }
+        } else if top > u64::from(u8::MAX) {
+            if let Self::U8(v) = self {
                 *self = Self::U16(v.iter().map(|&c| u16::from(c)).collect());
-                self.add(i, n);
             }
-            Self::U16(v) => {
-                let mut w: Vec<u32> = v.iter().map(|&c| u32::from(c)).collect();
-                w[i] += n;
-                *self = Self::U32(w);
-            }
-            Self::U32(v) => v[i] += n,
         }
     }
     /// Add `o`'s counts to bins `at..at + o.len()`: the state adding them
@@ -419,15 +421,7 @@ impl Counts {
             .map(|(&x, &y)| u64::from(x) + u64::from(y))
             .max()
             .unwrap_or(0)));
-        if top > u64::from(u16::MAX) {
-            if !matches!(self, Self::U32(_)) {
-                *self = Self::U32(self.iter().collect());
-            }
-        } else if top > u64::from(u8::MAX) {
-            if let Self::U8(v) = self {
-                *self = Self::U16(v.iter().map(|&c| u16::from(c)).collect());
-            }
-        }
+        self.widen_to(top);
         fn add<A: Copy + std::ops::AddAssign + From<B>, B: Copy>(a: &mut [A], b: &[B]) {
             for (x, &y) in a.iter_mut().zip(b) {
                 *x += A::from(y);

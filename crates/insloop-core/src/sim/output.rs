@@ -136,9 +136,6 @@ impl RunOutput {
         let k = self.t_s.len();
         self.reserve_rows(k + t_s.len());
         self.t_s.extend_from_slice(t_s);
-        if width == 0 {
-            return;
-        }
         for c in 0..width {
             let col = &mut self.values[c * self.stride + k..c * self.stride + k + t_s.len()];
             for (v, r) in col.iter_mut().zip(rows.chunks_exact(width)) {
