@@ -12,7 +12,7 @@ Written for the profile-guided build (scripts/build_pgo.py, plain install
 as A), useful for any change that keeps the Python side the same.
 
 Workloads: the closed loop (``thesis-tc``, 1 h, moderate turbulence, the
-`closed_loop_speed.py` flight), the Monte Carlo (16 x 20 min, 1 and 2
+`closed_loop_speed.py` flight, through ``insloop.run``), the Monte Carlo (16 x 20 min, 1 and 2
 threads), replay of a 1-h 100 Hz log (increments and the seed's rates
 algorithm, 10 Hz output; increments with every step) and the EKF in the loop
 (tactical-gnss and gnss-outage, 5 min, covariance at 100 Hz).
@@ -33,18 +33,24 @@ from pathlib import Path
 import numpy as np
 
 import insloop
-from insloop.scenarios import path as scenario_path
 from insloop.trajectories import resolve
 
 
 def find_core(p: str) -> Path:
+    """The one extension module `_core` at `p` (a file, or in `p` or `p`/insloop)."""
     path = Path(p)
     if path.is_file():
-        return path
-    found = sorted(path.glob("_core*.so")) + sorted(path.glob("insloop/_core*.so"))
-    if not found:
-        sys.exit(f"ab_builds: no _core*.so in {path} (nor in {path / 'insloop'})")
-    return found[0]
+        return path.resolve()
+    found = [
+        f
+        for d in (path, path / "insloop")
+        for suffix in importlib.machinery.EXTENSION_SUFFIXES
+        for f in d.glob(f"_core{suffix}")
+    ]
+    if len(found) != 1:
+        what = "no" if not found else f"{len(found)} ({', '.join(map(str, found))}), not one"
+        sys.exit(f"ab_builds: {what} _core extension in {path} (nor in {path / 'insloop'})")
+    return found[0].resolve()
 
 
 def load(pkg: str, so: Path):
@@ -71,11 +77,9 @@ def tile(cols: dict[str, np.ndarray], n: int, t0: float) -> dict[str, np.ndarray
 
 
 def workloads() -> dict[str, object]:
-    text = (
-        open(scenario_path("thesis-tc"))
-        .read()
-        .replace("duration_s = 1200.0", "duration_s = 3600.0")
-        .replace('severity = "light"', 'severity = "moderate"')
+    loop = insloop.load_scenario(
+        "thesis-tc",
+        {"duration_s": 3600.0, "flight": {"turbulence": {"severity": "moderate"}}},
     )
     td = insloop.generate_trajectory(resolve("s-turns"), 100.0)
     n = 360_000
@@ -93,7 +97,7 @@ def workloads() -> dict[str, object]:
         )
 
     return {
-        "loop": lambda: insloop._core.scenario_run(text, "thesis-tc"),
+        "loop": lambda: insloop.run(loop),
         "mc1": mc(1),
         "mc2": mc(2),
         "replay_inc_10hz": lambda: insloop.replay(inc, td.init, output_rate_hz=10.0),
@@ -115,7 +119,10 @@ def main() -> None:
     args = ap.parse_args()
     if args.rounds < 1:
         sys.exit("ab_builds: --rounds must be >= 1")
-    cores = {"A": load("_ab_a", find_core(args.a)), "B": load("_ab_b", find_core(args.b))}
+    a, b = find_core(args.a), find_core(args.b)
+    if a == b:
+        sys.exit(f"ab_builds: A and B are the same file ({a})")
+    cores = {"A": load("_ab_a", a), "B": load("_ab_b", b)}
     # Every insloop module that calls the core, switched between the builds.
     users = [m for n, m in sys.modules.items() if n.startswith("insloop") and hasattr(m, "_core")]
 
@@ -132,8 +139,9 @@ def main() -> None:
     for name, f in work.items():
         if only and name not in only:
             continue
-        use("A")
-        f()  # warm-up (imports, first allocations)
+        for k in cores:  # warm-up (imports, first allocations)
+            use(k)
+            f()
         times: dict[str, list[float]] = {"A": [], "B": []}
         for r in range(args.rounds):
             for k in ("A", "B") if r % 2 == 0 else ("B", "A"):

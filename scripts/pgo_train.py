@@ -11,16 +11,18 @@ build counts which branches and calls are hot; the final build lays its code
 out by those counts. The counts only steer code layout and inlining: the
 arithmetic, and so every result, stays the same.
 
-    python scripts/pgo_train.py [--quick] [--record FILE.npz]
+    python scripts/pgo_train.py [--quick] [--record FILE.npz [--no-train]]
 
-``--record`` writes short runs' results (every variable, bit patterns) for
-``scripts/build_pgo.py --check FILE.npz`` to compare the final build with.
-``--quick`` shortens the workload (for the test of this script).
+``--record`` writes short runs' results (every variable, floats as bit
+patterns) for scripts/build_pgo.py to compare the two builds' with;
+``--no-train`` writes only that record. ``--quick`` shortens the workload
+(for the test of this script).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
 
@@ -31,14 +33,20 @@ from insloop.trajectories import resolve
 
 
 def record_runs() -> dict[str, np.ndarray]:
-    """Short runs of each path, every numeric variable as uint64 bit patterns."""
-    out: dict[str, np.ndarray] = {}
+    """Short runs of each path: every variable and coordinate (floats as
+    uint64 bit patterns), the attributes as JSON (floats in repr, exact),
+    and which core made them (build_pgo.py checks it is the build meant)."""
+    out: dict[str, np.ndarray] = {"__core_file__": np.array(insloop._core.__file__)}
 
     def keep(prefix: str, ds) -> None:
-        for name, var in ds.data_vars.items():
+        for name, var in {**ds.coords, **ds.data_vars}.items():
             a = np.asarray(var.values)
             if a.dtype.kind == "f":
-                out[f"{prefix}/{name}"] = np.ascontiguousarray(a, dtype=np.float64).view(np.uint64)
+                a = np.ascontiguousarray(a, dtype=np.float64).view(np.uint64)
+            elif a.dtype.kind == "O":
+                a = a.astype(str)
+            out[f"{prefix}/{name}"] = a
+        out[f"{prefix}/attrs"] = np.array(json.dumps(ds.attrs, sort_keys=True, default=str))
 
     keep("run", insloop.run(insloop.load_scenario("thesis-tc", {"duration_s": 60.0})).dataset)
     keep("ekf", insloop.run(insloop.load_scenario("gnss-outage", {"duration_s": 60.0})).dataset)
@@ -97,6 +105,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--record", metavar="FILE.npz", help="write the check record here")
     ap.add_argument("--no-train", action="store_true", help="only write the record")
     args = ap.parse_args(argv)
+    if args.no_train and not args.record:
+        ap.error("--no-train without --record does nothing")
     if not args.no_train:
         train(args.quick)
     if args.record:
