@@ -135,7 +135,9 @@ def main() -> None:
     unknown = sorted(set(only) - set(work))
     if unknown:
         sys.exit(f"ab_builds: unknown workload(s) {', '.join(unknown)}; known: {', '.join(work)}")
-    print(f"{platform.processor() or platform.machine()}; A = {args.a}; B = {args.b}")
+    print(f"{platform.processor() or platform.machine()}")
+    for k, path in (("A", a), ("B", b)):
+        print(f"{k} = {path}: build {getattr(cores[k], '__build__', '? (older than __build__)')}")
     for name, f in work.items():
         if only and name not in only:
             continue

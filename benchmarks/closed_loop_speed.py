@@ -20,7 +20,7 @@ import insloop
 
 def main() -> None:
     print(
-        f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
+        f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}; build {insloop._core.__build__}"
     )
     base = insloop.load_scenario("thesis-tc")
     for minutes in (10, 30, 60):

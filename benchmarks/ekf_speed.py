@@ -88,7 +88,7 @@ def main() -> None:
     minutes = float(sys.argv[1]) if len(sys.argv) > 1 else 5.0
     REPEATS = int(sys.argv[2]) if len(sys.argv) > 2 else 3
     print(
-        f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
+        f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}; build {insloop._core.__build__}"
     )
     loop("gnss-outage", minutes)
     loop("tactical-gnss", minutes)

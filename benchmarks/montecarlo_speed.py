@@ -31,7 +31,9 @@ def timed(fn, reps: int = 3) -> float:
 
 
 def main() -> None:
-    print(f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores")
+    print(
+        f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores; build {insloop._core.__build__}"
+    )
     n = 32
     for threads in (1, 2):
         t = timed(

@@ -66,7 +66,7 @@ class CoreTimer:
 
 def main() -> None:
     print(
-        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}"
+        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}; build {insloop._core.__build__}"
     )
     data = insloop.generate_trajectory(resolve("s-turns"), 100.0)
     init = data.init

@@ -118,17 +118,18 @@ def with_path(site: Path, extra: dict[str, str] | None = None) -> dict[str, str]
     return dict(os.environ, PYTHONPATH=os.pathsep.join([str(site), *rest]), **(extra or {}))
 
 
-CORE_KEY = "__core_file__"
+# Which core made a record, and how it was compiled (not compared: they
+# tell the two builds apart).
+CORE_KEYS = {"__core_file__", "__core_build__"}
 
 
 def compare_records(reference: Path, candidate: Path) -> list[str]:
     """The entries whose bits differ between two pgo_train.py records
-    (missing on either side counts as differing; the core's path, which
-    tells the builds apart, is not compared)."""
+    (missing on either side counts as differing; CORE_KEYS are not compared)."""
     import numpy as np
 
     with np.load(reference) as a, np.load(candidate) as b:
-        fa, fb = set(a.files) - {CORE_KEY}, set(b.files) - {CORE_KEY}
+        fa, fb = set(a.files) - CORE_KEYS, set(b.files) - CORE_KEYS
         diff = sorted(fa ^ fb)
         for k in sorted(fa & fb):
             if a[k].shape != b[k].shape or not np.array_equal(a[k], b[k]):
@@ -136,23 +137,26 @@ def compare_records(reference: Path, candidate: Path) -> list[str]:
     return diff
 
 
-def core_of(record: Path) -> Path:
+def check_ran(record: Path, site: Path, what: str, build: str) -> None:
+    """The record was made by the build unpacked in `site` (not by another
+    insloop found first on sys.path: the check would compare the wrong pair),
+    and that core says it was compiled as `build` (the flags reached rustc)."""
     import numpy as np
 
     with np.load(record) as r:
-        if CORE_KEY not in r.files:
-            raise BuildError(f"{record}: no {CORE_KEY}; pgo_train.py too old?")
-        return Path(str(r[CORE_KEY]))
-
-
-def check_ran(record: Path, site: Path, what: str) -> None:
-    """The record was made by the build unpacked in `site`, not by another
-    insloop found first on sys.path (the check would compare the wrong pair)."""
-    core = core_of(record).resolve()
+        missing = CORE_KEYS - set(r.files)
+        if missing:
+            raise BuildError(f"{record}: no {', '.join(sorted(missing))}; pgo_train.py too old?")
+        core, said = Path(str(r["__core_file__"])).resolve(), str(r["__core_build__"])
     if not core.is_relative_to(site.resolve()):
         raise BuildError(
             f"the {what} imported insloop's core from {core}, not from {site}: another insloop "
             "comes first on sys.path (a .pth file or PYTHONPATH?)"
+        )
+    if not said.startswith(build):
+        raise BuildError(
+            f"the {what}'s core says it is a '{said}' build, not '{build}': the compiler flags "
+            "did not reach rustc (rustflags in a cargo config?)"
         )
 
 
@@ -207,7 +211,7 @@ def main(argv: list[str] | None = None) -> int:
         # LLVM_PROFILE_FILE the user's environment may carry (coverage tools).
         profile_file = {"LLVM_PROFILE_FILE": str(raw / "default_%m_%p.profraw")}
         run([*train, "--record", str(reference)], with_path(site, profile_file), "training run")
-        check_ran(reference, site, "training run")
+        check_ran(reference, site, "training run", "instrumented")
         if not list(raw.glob("*.profraw")):
             raise BuildError(
                 f"the training run wrote no profile into {raw}: the instrumented build was not "
@@ -228,7 +232,7 @@ def main(argv: list[str] | None = None) -> int:
             z.extractall(site_use)
         candidate = work / "final.npz"
         run([*train, "--no-train", "--record", str(candidate)], with_path(site_use), "check run")
-        check_ran(candidate, site_use, "check run")
+        check_ran(candidate, site_use, "check run", "profile-guided")
         diff = compare_records(reference, candidate)
         if diff:
             raise BuildError(

@@ -36,7 +36,10 @@ def record_runs() -> dict[str, np.ndarray]:
     """Short runs of each path: every variable and coordinate (floats as
     uint64 bit patterns), the attributes as JSON (floats in repr, exact),
     and which core made them (build_pgo.py checks it is the build meant)."""
-    out: dict[str, np.ndarray] = {"__core_file__": np.array(insloop._core.__file__)}
+    out: dict[str, np.ndarray] = {
+        "__core_file__": np.array(insloop._core.__file__),
+        "__core_build__": np.array(insloop._core.__build__),
+    }
 
     def keep(prefix: str, ds) -> None:
         for name, var in {**ds.coords, **ds.data_vars}.items():

@@ -58,12 +58,16 @@ class FakeBuild:
     """build_pgo.main with the compiler, pip and llvm-profdata replaced:
     wheels are zips holding a stand-in core, the training and check runs
     write records as pgo_train.py would, naming the core found first on
-    their PYTHONPATH (or `core_from`, to play another insloop's)."""
+    their PYTHONPATH (or `core_from`, to play another insloop's) and the
+    build it says it is (or "plain": flags that did not reach rustc)."""
 
-    def __init__(self, monkeypatch, tmp_path, check_differs=False, core_from=None):
+    def __init__(
+        self, monkeypatch, tmp_path, check_differs=False, core_from=None, plain_build=False
+    ):
         self.build = _load("build_pgo")
         self.calls: list[tuple[list[str], dict | None]] = []
         self.check_differs, self.core_from = check_differs, core_from
+        self.plain_build = plain_build
         monkeypatch.setattr(self.build, "llvm_profdata", lambda given: Path("llvm-profdata"))
         monkeypatch.setattr(self.build, "build_wheel", self.build_wheel)
         monkeypatch.setattr(self.build, "run", self.run)
@@ -86,7 +90,14 @@ class FakeBuild:
             x = np.linspace(0.0, 1.0, 8)
             if self.check_differs and "--no-train" in cmd:
                 x[3] = np.nextafter(x[3], 2.0)
-            rec = {"__core_file__": np.array(str(core)), "run/x": x.view(np.uint64)}
+            build = "profile-guided" if "--no-train" in cmd else "instrumented"
+            if self.plain_build:
+                build = "plain"
+            rec = {
+                "__core_file__": np.array(str(core)),
+                "__core_build__": np.array(f"{build} (cargo release, opt-level 3)"),
+                "run/x": x.view(np.uint64),
+            }
             np.savez(cmd[cmd.index("--record") + 1], **rec)
             if "--no-train" not in cmd:  # the instrumented build's profile
                 raw = Path(env["LLVM_PROFILE_FILE"]).parent
@@ -131,3 +142,24 @@ def test_build_refuses_a_check_run_that_imported_another_insloop(monkeypatch, tm
     assert fake.build.main(["--wheel-dir", "wheels"]) == 1
     assert fake.installed() == []
     assert "comes first on sys.path" in capsys.readouterr().err
+
+
+def test_build_refuses_cores_the_profile_flags_did_not_reach(monkeypatch, tmp_path, capsys):
+    fake = FakeBuild(monkeypatch, tmp_path, plain_build=True)
+    assert fake.build.main(["--wheel-dir", "wheels"]) == 1
+    assert fake.installed() == []
+    assert "the compiler flags did not reach rustc" in capsys.readouterr().err
+
+
+def test_the_installed_core_says_how_it_was_compiled():
+    """build.rs's description, as the benchmarks print it: one of the three
+    kinds, then cargo's profile and opt-level."""
+    import re
+
+    import insloop
+
+    assert re.fullmatch(
+        r"(plain|instrumented|profile-guided)(, target-cpu=native)? "
+        r"\(cargo \w+, opt-level \w+\)",
+        insloop._core.__build__,
+    ), insloop._core.__build__

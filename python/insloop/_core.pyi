@@ -7,6 +7,10 @@ import numpy as np
 import numpy.typing as npt
 
 __version__: str
+# How this core was compiled (build.rs): "plain", "instrumented" or
+# "profile-guided" (scripts/build_pgo.py), maybe ", target-cpu=native", then
+# "(cargo PROFILE, opt-level N)".
+__build__: str
 
 _F = npt.NDArray[np.float64]
 

@@ -17,6 +17,7 @@ mod thermal;
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("__build__", env!("INSLOOP_BUILD"))?;
     nav::register(m)?;
     sim::register(m)?;
     imu::register(m)?;
