@@ -22,8 +22,9 @@ the rounds (5 by default): on a shared host one round is worth little.
 
 The 1000 x 1 h run itself (statistics and percentile histograms on, batches
 of 64, all cores; a few minutes on 2 cores): wall and CPU time, the rate per
-CPU-s against a single 1 h flight, and peak RSS (memory is bounded by the
-batch, not the run count):
+CPU-s against a single 1 h flight (the median of three flights before the
+run and three after it, with the ratio's range over them), and peak RSS
+(memory is bounded by the batch, not the run count):
 
     /usr/bin/time -v python benchmarks/montecarlo_loop_speed.py --runs 1000 --duration 3600
 """
@@ -60,8 +61,16 @@ def big(runs: int, dur: float, threads: int | None) -> None:
         .read()
         .replace("duration_s = 1200.0", "duration_s = 3600.0")
     )
-    cpu_long = cpu_and_wall(lambda: _core.scenario_run(text, "thesis-tc"))[0]
-    single = 3600.0 * HZ / cpu_long
+
+    def reference() -> list[float]:
+        # The single 1 h flight, steps per CPU-s, three times: on a host whose
+        # speed drifts, once before the long run is not a reference.
+        return [
+            3600.0 * HZ / cpu_and_wall(lambda: _core.scenario_run(text, "thesis-tc"))[0]
+            for _ in range(3)
+        ]
+
+    before = reference()
     done = [0]
 
     def tick(k: int) -> None:
@@ -77,11 +86,20 @@ def big(runs: int, dur: float, threads: int | None) -> None:
             "thesis-tc", runs, config={"duration_s": dur}, threads=threads, progress=tick
         )
     )
+    after = reference()
     steps = runs * dur * HZ
-    print(f"single 1 h flight: {single / 1e6:.3f} M steps per CPU-s")
+    both = before + after
+    single = statistics.median(both)
+    print(
+        f"single 1 h flight: {single / 1e6:.3f} M steps per CPU-s, median of 3 before and 3 after"
+        f" [{min(both) / 1e6:.3f} .. {max(both) / 1e6:.3f}]; before {statistics.median(before) / 1e6:.3f},"
+        f" after {statistics.median(after) / 1e6:.3f}"
+    )
+    rate = steps / cpu
     print(
         f"monte_carlo {runs} x {dur:.0f} s: wall {wall / 60:.2f} min, CPU {cpu:.1f} s,"
-        f" {steps / cpu / 1e6:.3f} M steps per CPU-s = {steps / cpu / single:.2f} x single flight,"
+        f" {rate / 1e6:.3f} M steps per CPU-s = {rate / single:.2f} x single flight"
+        f" [{rate / max(both):.2f} .. {rate / min(both):.2f}],"
         f" {steps / wall / 1e6:.3f} M steps per wall-s"
     )
     rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
