@@ -23,14 +23,13 @@ from __future__ import annotations
 import argparse
 import importlib.machinery
 import importlib.util
-import platform
 import statistics
 import sys
 import time
 import types
 from pathlib import Path
 
-import numpy as np
+from _common import long_log, machine
 
 import insloop
 from insloop.trajectories import resolve
@@ -69,13 +68,6 @@ def cpu(f) -> float:
     return time.process_time() - c
 
 
-def tile(cols: dict[str, np.ndarray], n: int, t0: float) -> dict[str, np.ndarray]:
-    reps = -(-n // (cols["t_s"].size - 1))
-    out = {k: np.tile(v[1:], reps)[:n] for k, v in cols.items() if k != "t_s"}
-    out["t_s"] = t0 + 0.01 * np.arange(1, n + 1)
-    return out
-
-
 def workloads() -> dict[str, object]:
     loop = insloop.load_scenario(
         "thesis-tc",
@@ -83,10 +75,7 @@ def workloads() -> dict[str, object]:
     )
     td = insloop.generate_trajectory(resolve("s-turns"), 100.0)
     n = 360_000
-    inc = tile(td.imu("increments"), n, 0.0)
-    base = td.imu("rates")
-    rat = {k: np.concatenate([[base[k][0]], v]) for k, v in tile(base, n, -0.01).items()}
-    rat["t_s"] = 0.01 * np.arange(n + 1)
+    inc, rat = long_log(td, "increments", n), long_log(td, "rates", n)
     ekf = {"navigation": {"ekf": {"covariance_hz": 100.0}}, "sensors": {"gnss": {"rate_hz": 5.0}}}
     tactical = insloop.load_scenario("tactical-gnss", {"duration_s": 300.0, **ekf})
     outage = insloop.load_scenario("gnss-outage", {"duration_s": 300.0, **ekf})
@@ -135,7 +124,7 @@ def main() -> None:
     unknown = sorted(set(only) - set(work))
     if unknown:
         sys.exit(f"ab_builds: unknown workload(s) {', '.join(unknown)}; known: {', '.join(work)}")
-    print(f"{platform.processor() or platform.machine()}")
+    print(machine(build=False))  # the builds compared are A and B
     for k, path in (("A", a), ("B", b)):
         print(f"{k} = {path}: build {getattr(cores[k], '__build__', '? (older than __build__)')}")
     for name, f in work.items():

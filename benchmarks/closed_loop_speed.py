@@ -11,17 +11,15 @@ cost linear in duration, memory set by the output rate.
 
 from __future__ import annotations
 
-import os
-import platform
 import time
+
+from _common import machine
 
 import insloop
 
 
 def main() -> None:
-    print(
-        f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}; build {insloop._core.__build__}"
-    )
+    print(machine())
     base = insloop.load_scenario("thesis-tc")
     for minutes in (10, 30, 60):
         sc = base.with_overrides(

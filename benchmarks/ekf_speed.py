@@ -15,12 +15,11 @@ scenario's chamber calibration) is included: it is part of a run.
 
 from __future__ import annotations
 
-import os
-import platform
 import sys
 import time
 
 import numpy as np
+from _common import machine
 
 import insloop
 
@@ -87,9 +86,7 @@ def main() -> None:
     global REPEATS
     minutes = float(sys.argv[1]) if len(sys.argv) > 1 else 5.0
     REPEATS = int(sys.argv[2]) if len(sys.argv) > 2 else 3
-    print(
-        f"machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}; build {insloop._core.__build__}"
-    )
+    print(machine())
     loop("gnss-outage", minutes)
     loop("tactical-gnss", minutes)
     replay(minutes)

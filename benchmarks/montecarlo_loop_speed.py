@@ -31,12 +31,12 @@ run and three after it, with the ratio's range over them), and peak RSS
 
 from __future__ import annotations
 
-import os
-import platform
 import resource
 import statistics
 import sys
 import time
+
+from _common import machine
 
 import insloop
 from insloop import _core
@@ -53,9 +53,7 @@ def cpu_and_wall(fn) -> tuple[float, float]:
 
 def big(runs: int, dur: float, threads: int | None) -> None:
     """One Monte Carlo of `runs` x `dur` s, as a user would run it."""
-    print(
-        f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores; build {insloop._core.__build__}"
-    )
+    print(machine())
     text = (
         open(scenario_path("thesis-tc"))
         .read()
@@ -173,9 +171,7 @@ def main() -> None:
     if a.rounds < 1 or a.n_runs < 1 or a.duration_s <= 0:
         ap.error("--rounds and N_RUNS must be at least 1, DURATION_S positive")
     n, dur = a.n_runs, a.duration_s
-    print(
-        f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores; build {insloop._core.__build__}"
-    )
+    print(machine())
     text = open(scenario_path("thesis-tc")).read()
     # The first xarray dataset of a process imports its array back-ends (~1 s).
     insloop.monte_carlo("thesis-tc", 1, config={"duration_s": 1.0}, threads=1)

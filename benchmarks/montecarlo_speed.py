@@ -11,9 +11,9 @@ bias (run kind ``stationary_bias``) at 100 Hz for 10 min with 1 s output
 
 from __future__ import annotations
 
-import os
-import platform
 import time
+
+from _common import machine
 
 import insloop
 from insloop import _core
@@ -31,9 +31,7 @@ def timed(fn, reps: int = 3) -> float:
 
 
 def main() -> None:
-    print(
-        f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores; build {insloop._core.__build__}"
-    )
+    print(machine())
     n = 32
     for threads in (1, 2):
         t = timed(

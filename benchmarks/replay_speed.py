@@ -14,23 +14,14 @@ the core call (``_core.run_ins``: checks, stepping, result arrays) in it.
 
 from __future__ import annotations
 
-import os
-import platform
 import sys
 import tempfile
 import time
 
-import numpy as np
+from _common import long_log, machine
 
 import insloop
 from insloop.trajectories import resolve
-
-
-def tile(cols: dict[str, np.ndarray], n: int, dt: float, t0: float) -> dict[str, np.ndarray]:
-    reps = -(-n // (cols["t_s"].size - 1))
-    out = {k: np.tile(v[1:], reps)[:n] for k, v in cols.items() if k != "t_s"}
-    out["t_s"] = t0 + dt * np.arange(1, n + 1)
-    return out
 
 
 def best_of(f, repeat=3):
@@ -65,20 +56,14 @@ class CoreTimer:
 
 
 def main() -> None:
-    print(
-        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}; build {insloop._core.__build__}"
-    )
+    print(machine())
     data = insloop.generate_trajectory(resolve("s-turns"), 100.0)
     init = data.init
     durations = (60,) if "--quick" in sys.argv else (10, 30, 60)
     for kind, algorithm in (("increments", "increments"), ("rates", "seed")):
-        base = data.imu(kind)
         for minutes in durations:
             n = minutes * 60 * 100
-            cols = tile(base, n, 0.01, 0.0 if kind == "increments" else -0.01)
-            if kind == "rates":
-                cols = {k: np.concatenate([[base[k][0]], v]) for k, v in cols.items()}
-                cols["t_s"] = 0.01 * np.arange(n + 1)
+            cols = long_log(data, kind, n)
             for label, rate in (("10 Hz out", 10.0), ("all steps", None)):
                 with CoreTimer() as core:
                     sec = best_of(
