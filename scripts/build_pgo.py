@@ -72,12 +72,12 @@ def llvm_profdata(given: str | None) -> Path:
     """The llvm-profdata of rustc's own LLVM (only it reads what rustc's
     instrumentation writes): `given`, or rustc's sysroot's, added with
     rustup when missing."""
-    sysroot, host, llvm = rustc_info()
     if given:
         exe = Path(given)
         if not exe.is_file():
             raise BuildError(f"--profdata {given}: no such file")
         return exe
+    sysroot, host, llvm = rustc_info()
     exe = Path(sysroot) / "lib" / "rustlib" / host / "bin" / f"llvm-profdata{EXE}"
     if not exe.exists() and shutil.which("rustup"):
         run(["rustup", "component", "add", "llvm-tools"], what="rustup component add llvm-tools")
@@ -110,6 +110,14 @@ def build_wheel(out: Path, target: Path, flags: list[str], what: str) -> Path:
     if len(wheels) != 1:
         raise BuildError(f"{what}: expected one wheel in {out}, found {len(wheels)}")
     return wheels[0]
+
+
+def unpacked(wheel: Path, site: Path) -> Path:
+    """`wheel`'s files in `site` (emptied first), importable from there."""
+    shutil.rmtree(site, ignore_errors=True)
+    with zipfile.ZipFile(wheel) as z:
+        z.extractall(site)
+    return site
 
 
 def with_path(site: Path, extra: dict[str, str] | None = None) -> dict[str, str]:
@@ -201,10 +209,7 @@ def main(argv: list[str] | None = None) -> int:
             [f"-Cprofile-generate={raw}", *cpu],
             "instrumented build",
         )
-        site = work / "site-gen"
-        shutil.rmtree(site, ignore_errors=True)
-        with zipfile.ZipFile(gen) as z:
-            z.extractall(site)
+        site = unpacked(gen, work / "site-gen")
         train = [sys.executable, str(ROOT / "scripts" / "pgo_train.py")]
         reference = work / "reference.npz"
         # The profile's file name as -Cprofile-generate sets it, also over a
@@ -226,10 +231,7 @@ def main(argv: list[str] | None = None) -> int:
         final = build_wheel(
             work / "use", work / "target-use", [f"-Cprofile-use={merged}", *cpu], "optimised build"
         )
-        site_use = work / "site-use"
-        shutil.rmtree(site_use, ignore_errors=True)
-        with zipfile.ZipFile(final) as z:
-            z.extractall(site_use)
+        site_use = unpacked(final, work / "site-use")
         candidate = work / "final.npz"
         run([*train, "--no-train", "--record", str(candidate)], with_path(site_use), "check run")
         check_ran(candidate, site_use, "check run", "profile-guided")
