@@ -160,7 +160,11 @@ fn batch_data_with_vectors_of_the_wrong_size_is_refused() {
     let e = serial::from_bytes(&serial::to_bytes(&bad))
         .unwrap_err()
         .to_string();
-    assert!(e.contains("max holds 3 values"), "{e}");
+    let want = good.layout.as_ref().unwrap().n_c() * N_T;
+    assert!(
+        e.contains(&format!("max holds 3 values, not {want}")),
+        "{e}"
+    );
     let mut bad = good;
     bad.spread.finals[1].1.push(0.0);
     let e = serial::from_bytes(&serial::to_bytes(&bad))

@@ -246,7 +246,8 @@ pub fn from_bytes(bytes: &[u8]) -> Result<BatchStats> {
             Ok(())
         } else {
             Err(Error::input(format!(
-                "Monte Carlo batch data: {what} holds {got} values for {n_c} channels x {n_t} times"
+                "Monte Carlo batch data: {what} holds {got} values, not {want} \
+                 ({n_c} channels, {n_h} of them with histograms, x {n_t} times)"
             )))
         }
     };
